@@ -1,0 +1,236 @@
+"""The message channel shared by publishers (FoRL wrapper, scripted controllers) and receivers
+(GLOSA fleet, coupled learners). See DESIGN.md "Data flow".
+
+Time is simulation time [s]. A copy of a message is decided (lost or not, shortened or not,
+arrival time) once per (message, receiver) when it is published, by the channel's delivery
+stages (:mod:`forl_ma.channels.delivery`). A receiver asks what has *arrived* by ``now``;
+per sender it sees the newest arrived message (largest ``message.time``; on a tie the one
+published last). Memory per receiver is bounded: the latest message per sender plus the copies
+still in flight (those published less than the latency ago).
+
+Time must not go backwards: queries of one receiver use non-decreasing ``now``, and ``now`` is
+never earlier than the ``time`` of a message already published (a message stamped ``t`` can
+only be published once the simulation has reached ``t``). Both are checked; this is what lets
+the channel discard superseded copies at publish time.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from typing import Iterable
+
+from forl_ma.channels.delivery import DeliveryStage, as_stages
+from forl_ma.channels.message import Forecast
+
+__all__ = ["Channel", "UnknownParticipantError"]
+
+# Tolerance [s] for comparing simulation times (float rounding of sums like 30.1 + 0.2).
+_EPS = 1e-9
+
+
+class UnknownParticipantError(LookupError):
+    """A sender or receiver id the channel does not know (or a receiver not subscribed to a sender)."""
+
+
+class _Inbox:
+    __slots__ = ("senders", "in_flight", "latest", "last_now")
+
+    def __init__(self, senders: frozenset[str] | None):
+        self.senders = senders  # None: every sender
+        self.in_flight: list[tuple[float, int, Forecast]] = []  # heap of (arrival, seq, message)
+        self.latest: dict[str, Forecast] = {}
+        self.last_now = -math.inf
+
+    def accepts(self, sender: str) -> bool:
+        return self.senders is None or sender in self.senders
+
+    def advance(self, now: float) -> None:
+        heap, latest = self.in_flight, self.latest
+        while heap and heap[0][0] <= now + _EPS:
+            _, _, msg = heapq.heappop(heap)
+            old = latest.get(msg.sender)
+            if old is None or msg.time >= old.time:
+                latest[msg.sender] = msg
+
+
+class Channel:
+    """Publish/subscribe channel for :class:`~forl_ma.channels.message.Forecast` messages.
+
+    Args:
+        delivery: a delivery stage, a sequence of stages applied in order, or None for perfect
+            delivery (no latency, no loss, whole horizon).
+        senders: optional ids of the senders allowed on this channel. When given, publishing
+            from or subscribing to any other id raises :class:`UnknownParticipantError` (more
+            can be declared with :meth:`add_sender`). When None, any sender may publish.
+
+    Example::
+
+        ch = Channel([Latency(1.0), Loss(0.1, seed=0)], senders=["tls0"])
+        ch.subscribe("fleet", senders=["tls0"])
+        ch.publish(Forecast("tls0", time=30.0, step_length=3.0, actions=[2, 2, 0]))
+        ch.latest("fleet", "tls0", now=30.0)   # None: still in flight
+        ch.latest("fleet", "tls0", now=31.0)   # the forecast (unless lost)
+    """
+
+    def __init__(
+        self,
+        delivery: DeliveryStage | Iterable[DeliveryStage] | None = None,
+        *,
+        senders: Iterable[str] | None = None,
+    ):
+        self.stages: tuple[DeliveryStage, ...] = as_stages(delivery)
+        self._senders: set[str] | None = None if senders is None else set()
+        for s in senders or ():
+            self.add_sender(s)
+        self._inboxes: dict[str, _Inbox] = {}
+        self._clock = -math.inf  # largest message.time published since the last reset
+        self._seq = 0
+
+    # ------------------------------------------------------------ participants
+    @property
+    def senders(self) -> frozenset[str] | None:
+        """Declared sender ids, or None when any sender may publish."""
+        return None if self._senders is None else frozenset(self._senders)
+
+    @property
+    def receivers(self) -> tuple[str, ...]:
+        """Subscribed receiver ids in subscription order."""
+        return tuple(self._inboxes)
+
+    def add_sender(self, sender: str) -> None:
+        """Declare a sender id (only meaningful for a channel built with ``senders=``)."""
+        if not isinstance(sender, str) or not sender:
+            raise ValueError(f"sender id must be a non-empty string, got {sender!r}")
+        if self._senders is None:
+            self._senders = set()
+        self._senders.add(sender)
+
+    def _check_sender(self, sender: str) -> None:
+        if self._senders is not None and sender not in self._senders:
+            raise UnknownParticipantError(
+                f"unknown sender {sender!r}; declared senders: {sorted(self._senders)}"
+            )
+
+    def subscribe(self, receiver: str, senders: Iterable[str] | None = None) -> None:
+        """Register ``receiver`` for messages from ``senders`` (None: from every sender).
+
+        A receiver gets copies of messages published from now on (not earlier ones).
+        Subscribing an id twice raises ``ValueError``; call :meth:`unsubscribe` first.
+        """
+        if not isinstance(receiver, str) or not receiver:
+            raise ValueError(f"receiver id must be a non-empty string, got {receiver!r}")
+        if receiver in self._inboxes:
+            raise ValueError(f"receiver {receiver!r} is already subscribed")
+        chosen = None
+        if senders is not None:
+            if isinstance(senders, str):
+                senders = [senders]
+            chosen = frozenset(senders)
+            for s in chosen:
+                self._check_sender(s)
+        self._inboxes[receiver] = _Inbox(chosen)
+
+    def unsubscribe(self, receiver: str) -> None:
+        """Forget ``receiver`` and everything delivered to it."""
+        self._inbox(receiver)
+        del self._inboxes[receiver]
+
+    def _inbox(self, receiver: str) -> _Inbox:
+        try:
+            return self._inboxes[receiver]
+        except KeyError:
+            raise UnknownParticipantError(
+                f"unknown receiver {receiver!r}; subscribed receivers: {list(self._inboxes)}"
+            ) from None
+
+    # ---------------------------------------------------------------- traffic
+    def publish(self, message: Forecast) -> int:
+        """Send ``message`` to every receiver subscribed to its sender.
+
+        Returns the number of copies put in flight (after losses). Raises ``TypeError`` for
+        anything that is not a :class:`Forecast` and :class:`UnknownParticipantError` for an
+        undeclared sender.
+        """
+        if not isinstance(message, Forecast):
+            raise TypeError(f"Channel.publish expects a Forecast, got {type(message).__name__}")
+        self._check_sender(message.sender)
+        if message.time > self._clock:
+            self._clock = message.time
+        queued = 0
+        for receiver, inbox in self._inboxes.items():
+            if not inbox.accepts(message.sender):
+                continue
+            copy, arrival = message, message.time
+            for stage in self.stages:
+                out = stage.apply(copy, receiver, arrival)
+                if out is None:
+                    break
+                copy, arrival = out
+            else:
+                heapq.heappush(inbox.in_flight, (arrival, self._seq, copy))
+                self._seq += 1
+                queued += 1
+            # Time is at least self._clock now: whatever arrives by then is settled.
+            inbox.advance(self._clock)
+        return queued
+
+    def _advance(self, receiver: str, now: float) -> _Inbox:
+        inbox = self._inbox(receiver)
+        now = float(now)
+        if not math.isfinite(now):
+            raise ValueError(f"now must be a finite simulation time [s], got {now!r}")
+        if now < inbox.last_now - _EPS:
+            raise ValueError(
+                f"receiver {receiver!r} asked at now={now} after now={inbox.last_now}: "
+                "simulation time must not go backwards (call reset() between episodes)"
+            )
+        if now < self._clock - _EPS:
+            raise ValueError(
+                f"now={now} is earlier than a published message's time {self._clock}: "
+                "a message can only be published once the simulation has reached its time"
+            )
+        inbox.last_now = max(inbox.last_now, now)
+        inbox.advance(now)
+        return inbox
+
+    def deliveries(self, receiver: str, now: float) -> dict[str, Forecast]:
+        """Newest arrived message per sender for ``receiver`` at simulation time ``now`` [s].
+
+        A new dict ``{sender: Forecast}``; senders with nothing arrived yet are absent. A
+        message may be stale (``not message.covers(now)``): the channel keeps it, the receiver
+        decides (the SPaT conversion then yields an empty timeline).
+        """
+        return dict(self._advance(receiver, now).latest)
+
+    def latest(self, receiver: str, sender: str, now: float) -> Forecast | None:
+        """Newest message from ``sender`` arrived at ``receiver`` by ``now`` [s], or None.
+
+        Raises :class:`UnknownParticipantError` when ``receiver`` is not subscribed to
+        ``sender`` (or ``sender`` is undeclared on a channel with declared senders).
+        """
+        self._check_sender(sender)
+        inbox = self._advance(receiver, now)
+        if not inbox.accepts(sender):
+            raise UnknownParticipantError(f"receiver {receiver!r} is not subscribed to sender {sender!r}")
+        return inbox.latest.get(sender)
+
+    def in_flight(self, receiver: str) -> int:
+        """Number of copies on their way to ``receiver`` (for monitoring memory use)."""
+        return len(self._inbox(receiver).in_flight)
+
+    def reset(self, seed: int | None = None, *, clear_subscriptions: bool = False) -> None:
+        """Start a new episode: drop every message (delivered or in flight) and restart the
+        clock; stages are reset with ``seed`` (``Loss`` re-seeds only when a seed is given).
+        Subscriptions are kept unless ``clear_subscriptions``."""
+        if clear_subscriptions:
+            self._inboxes.clear()
+        for receiver, inbox in list(self._inboxes.items()):
+            self._inboxes[receiver] = _Inbox(inbox.senders)
+        self._clock = -math.inf
+        self._seq = 0
+        for i, stage in enumerate(self.stages):
+            stage.reset(None if seed is None else seed + i)
+
+    def __repr__(self) -> str:
+        return f"Channel(stages={list(self.stages)!r}, receivers={list(self._inboxes)!r})"

@@ -1,0 +1,154 @@
+"""Model-based GLOSA speed advisory (paper appendix A.2.1, Algorithm 1; after Schlamp et al. 2023).
+
+A pure function of the vehicle state and the per-second green/red timeline of its lane /
+signal group (see :mod:`forl_ma.channels.spat`). Units: m, s, m/s, m/s².
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["advisory", "min_arrival_time", "STOPPED_SPEED"]
+
+#: Below this speed [m/s] a vehicle counts as stopped and gets no advice (Algorithm 1: v < 0.1).
+STOPPED_SPEED = 0.1
+
+
+def _number(name: str, value, *, low: float = 0.0, strict: bool = False, allow_inf: bool = False) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"advisory: {name} must be a number, got {value!r}") from exc
+    if math.isnan(x) or (math.isinf(x) and not allow_inf):
+        raise ValueError(f"advisory: {name} must be finite, got {value!r}")
+    if x < low or (strict and x == low):
+        raise ValueError(f"advisory: {name} must be {'>' if strict else '>='} {low}, got {value!r}")
+    return x
+
+
+def min_arrival_time(speed: float, distance: float, v_max: float, a_max: float) -> float:
+    """Earliest arrival time τ_min [s] at the stop line ``distance`` [m] ahead, accelerating from
+    ``speed`` [m/s] at ``a_max`` [m/s²] up to ``v_max`` [m/s] and cruising at ``v_max`` after.
+
+    With t_a = (v_max - v) / a_max and s_a = v·t_a + a_max·t_a²/2:
+    τ_min = (√(v² + 2·a_max·d) − v) / a_max if s_a ≥ d (still accelerating at the line), else
+    t_a + (d − s_a) / v_max. A vehicle already at or above ``v_max`` gets τ_min = d / v_max.
+    """
+    v, d, vm, a = speed, distance, v_max, a_max
+    if v >= vm:
+        return d / vm
+    t_a = (vm - v) / a
+    s_a = v * t_a + 0.5 * a * t_a * t_a
+    if s_a >= d:
+        return (math.sqrt(v * v + 2.0 * a * d) - v) / a
+    return t_a + (d - s_a) / vm
+
+
+def _cruise_speed_for(speed: float, distance: float, tau: float, a_max: float) -> float:
+    """Cruise speed v̂ ≥ v such that accelerating at ``a_max`` from v to v̂ and then cruising
+    covers ``distance`` in exactly ``tau`` s: the smaller root of
+    d = v̂·τ − (v̂ − v)²/(2·a_max), i.e. v̂ = v + a·τ − √(a²τ² − 2a(d − vτ))."""
+    v, d, a = speed, distance, a_max
+    disc = a * a * tau * tau - 2.0 * a * (d - v * tau)
+    return v + a * tau - math.sqrt(max(disc, 0.0))
+
+
+def advisory(
+    speed: float,
+    distance: float,
+    timeline,
+    *,
+    v_min: float,
+    v_max: float,
+    a_max: float,
+    horizon: float,
+) -> float:
+    """Target speed [m/s] for a vehicle approaching a signal (paper Algorithm 1).
+
+    Args:
+        speed: current speed v [m/s], ≥ 0.
+        distance: distance d [m] to the stop line, ≥ 0.
+        timeline: 1-D sequence of 0/1 of length T: ``timeline[i]`` is the state of the
+            vehicle's lane / signal group during second i from now (i = 0 the current second;
+            1 green, 0 red, yellow counts as red). Only the delivered, covered seconds; may be
+            empty (nothing known).
+        v_min: lowest speed [m/s] the advisory may ask for when slowing down, ≥ 0.
+        v_max: highest advised speed [m/s] (the speed limit), > 0, ≥ v_min.
+        a_max: maximum acceleration [m/s²] assumed when checking earlier greens, > 0.
+        horizon: activation horizon T_act [s], ≥ 0 (``math.inf`` for none).
+
+    Returns:
+        The advised speed v̂ [m/s]. ``v_max`` means "no restriction".
+
+    Semantics (the choices Algorithm 1 leaves open are made here):
+
+    1. Arrival second at constant speed: ``t_arr = floor(d / v)``. If ``v < 0.1`` (stopped),
+       ``t_arr > horizon``, or ``t_arr >= T`` (the arrival second is not covered: nothing is
+       known), return ``v_max``. (``t_arr < 0`` cannot occur: ``d ≥ 0`` is enforced.)
+    2. *Earlier greens* (both branches): a green second j < t_arr is **feasible** if the vehicle
+       can reach the stop line within it, ``τ_min < j + 1``, where τ_min is the earliest
+       arrival accelerating at ``a_max`` up to ``v_max`` (:func:`min_arrival_time`). The
+       **fastest feasible** option is the smallest such j. Its advice is the cruise speed that
+       makes the vehicle arrive at ``τ* = max(j, τ_min)`` with an ``a_max`` acceleration
+       phase: ``v_max`` when τ* = τ_min (accelerate fully), otherwise
+       v̂ = v + a·τ* − √(a²τ*² − 2a(d − v·τ*)) (from d = v̂·τ* − (v̂ − v)²/(2a)), which lies in
+       (v, v_max].
+    3. Arrival at red (``timeline[t_arr] == 0``) without a feasible earlier green: for the next
+       green second j > t_arr, ``clip(d / j, v_min, v_max)`` (arrive at the start of the
+       green). If no green is known after t_arr — the red outlasts the delivered horizon —
+       the advisory aims at the first second not known to be red, j = T (what a SPaT
+       receiver does with a red whose ``minEndTime`` is the end of the known plan):
+       ``clip(d / T, v_min, v_max)``. It slows just enough not to arrive during the known red
+       and guesses nothing beyond it.
+    4. Arrival at green without a feasible earlier green: ``min(v, v_max)`` (keep speed).
+
+    Raises:
+        ValueError: NaN/infinite or negative speed or distance, ``v_min > v_max``, non-positive
+            ``v_max`` or ``a_max``, negative or NaN horizon, a timeline that is not 1-D or has
+            values other than 0 and 1.
+    """
+    v = _number("speed", speed)
+    d = _number("distance", distance)
+    v_min = _number("v_min", v_min)
+    v_max = _number("v_max", v_max, strict=True)
+    a_max = _number("a_max", a_max, strict=True)
+    horizon = _number("horizon", horizon, allow_inf=True)
+    if v_min > v_max:
+        raise ValueError(f"advisory: v_min ({v_min}) must not exceed v_max ({v_max})")
+    tl = np.asarray(timeline)
+    if tl.ndim != 1:
+        raise ValueError(f"advisory: timeline must be 1-D (one state per second), got shape {tl.shape}")
+    if tl.size and (tl.dtype.kind not in "biuf" or not np.all((tl == 0) | (tl == 1))):
+        raise ValueError(
+            f"advisory: timeline values must be 0 (red/yellow) or 1 (green), got {np.unique(tl).tolist()}"
+        )
+    T = int(tl.size)
+
+    # 1. activation
+    if v < STOPPED_SPEED:
+        return v_max
+    t_arr = math.floor(d / v)
+    if t_arr < 0 or t_arr > horizon or t_arr >= T:
+        return v_max
+
+    # 2. fastest feasible earlier green
+    tau_min = min_arrival_time(v, d, v_max, a_max)
+    j_lo = max(0, math.floor(tau_min))
+    if j_lo < t_arr:
+        earlier = np.flatnonzero(tl[j_lo:t_arr] == 1)
+        if earlier.size:
+            j = j_lo + int(earlier[0])
+            tau = max(float(j), tau_min)
+            if tau <= tau_min:
+                return v_max
+            return min(v_max, _cruise_speed_for(v, d, tau, a_max))
+
+    if tl[t_arr] == 0:
+        # 3. arrival at red: next known green, else the end of the known red
+        later = np.flatnonzero(tl[t_arr + 1:] == 1)
+        j = t_arr + 1 + int(later[0]) if later.size else T
+        return float(min(max(d / j, v_min), v_max))
+    # 4. arrival at green
+    return min(v, v_max)
