@@ -1,0 +1,15 @@
+"""PettingZoo parallel environments.
+
+Modules in PettingZoo style (each exposes ``env()``, ``parallel_env()`` and ``raw_env``):
+
+- ``lunarlander_v0``: Gymnasium LunarLander-v3 as a one-agent parallel env (discrete).
+- ``highway_v0``: highway-env's highway-fast-v0 as a one-agent parallel env
+  (``continuous=True`` for ContinuousAction, ``False`` for DiscreteMetaAction).
+
+Import them as ``from forl_ma.envs import lunarlander_v0``; submodules load lazily so that
+importing one env never imports another env's simulator.
+"""
+
+from forl_ma.envs.registry import ENV_MODULES, make_parallel_env
+
+__all__ = ["ENV_MODULES", "make_parallel_env"]
