@@ -107,7 +107,7 @@ class HorizonCap(DeliveryStage):
     """Delivers at most ``steps`` announced steps (≥ 1; 1 = the executed action only)."""
 
     def __init__(self, steps: int):
-        if isinstance(steps, bool) or int(steps) != steps or steps < 1:
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise ValueError(f"HorizonCap(steps) must be an integer >= 1, got {steps!r}")
         self.steps = int(steps)
 
