@@ -165,6 +165,9 @@ def forecast_segments(
         previous_action: the green in force just before ``start``, or None if unknown. Unknown
             is read as the worst case: during the first ``yellow + all_red`` seconds every link
             is red (it may be in a transition the receiver cannot see).
+
+    Returns:
+        ``[(start [s], end [s], state), ...]``, contiguous, neighbours with equal states merged.
     """
     n = program.n_phases
     acts = [int(a) for a in actions]
@@ -194,7 +197,18 @@ def forecast_segments(
             if t_end - t > _EPS:
                 segs.append((t, t_end, green))
         prev = a
-    return segs
+    return _merge(segs)
+
+
+def _merge(segs: list[Segment]) -> list[Segment]:
+    """Join neighbouring segments that show the same state."""
+    out: list[Segment] = []
+    for seg in segs:
+        if out and out[-1][2] == seg[2] and abs(out[-1][1] - seg[0]) <= _EPS:
+            out[-1] = (out[-1][0], seg[1], seg[2])
+        else:
+            out.append(seg)
+    return out
 
 
 def _sample(segments: list[Segment], now: float, seconds: int) -> np.ndarray:
