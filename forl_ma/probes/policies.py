@@ -1,0 +1,181 @@
+"""Policies as the probes see them: one small interface for SB3 models, plain callables and
+scripted controllers.
+
+A :class:`ProbePolicy` maps a *batch* of observations (what the agent itself receives from the
+env it acts in, i.e. the FoRL-augmented observation for a FoRL agent) to a
+:class:`PolicyOutput`. ``markov = True`` means the output is a function of the observation only,
+so WMU can query it on imagined observations and Q can query it on perturbed ones; a scripted
+controller driven by an internal clock (a fixed-time plan) sets ``markov = False`` and those
+probes are skipped for it with a reason.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["PolicyOutput", "ProbePolicy", "SB3Policy", "CallablePolicy", "as_probe_policy"]
+
+
+@dataclass
+class PolicyOutput:
+    """Batched output of a policy.
+
+    :ivar actions: what is sent to the env: (B,) int discrete, (B, L) int for a FoRL discrete
+        agent (augmented action), (B, d) / (B, L·d) float continuous.
+    :ivar probs: discrete: (B, n) probabilities of the action (for a FoRL agent (B, L, n), one
+        row per head); ``None`` if unknown.
+    :ivar mean: continuous: (B, d) (or (B, L·d)) mean of the action distribution; else ``None``.
+    :ivar hidden: (B, H) last hidden layer activations of the actor, or ``None``.
+    """
+
+    actions: np.ndarray
+    probs: np.ndarray | None = None
+    mean: np.ndarray | None = None
+    hidden: np.ndarray | None = None
+
+
+class ProbePolicy:
+    """Base class. Subclasses implement :meth:`act`."""
+
+    #: the output depends on the observation only (usable by WMU and the Lipschitz proxy Q)
+    markov: bool = True
+    name: str = "policy"
+
+    def reset(self, seed: int | None = None) -> None:
+        """Called at every episode start (scripted controllers reset their clock here)."""
+
+    def act(self, obs: np.ndarray) -> PolicyOutput:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+class SB3Policy(ProbePolicy):
+    """Wraps a Stable-Baselines3 on-policy model (``PPO`` / ``FoRLPPO``, ``ActorCriticPolicy``).
+
+    One forward pass gives the action (mode if ``deterministic``), the action probabilities and
+    the actor's last hidden layer activations
+    ``policy.mlp_extractor.forward_actor(policy.extract_features(obs, policy.pi_features_extractor))``.
+    Parameter sharing: the same object serves every agent; recording batches the agents.
+    """
+
+    markov = True
+
+    def __init__(self, model, deterministic: bool = True, name: str = "sb3"):
+        import torch  # local: keep `import forl_ma.probes` light
+
+        self._torch = torch
+        self.model = model
+        self.policy = model.policy
+        self.deterministic = deterministic
+        self.name = name
+        self.policy.set_training_mode(False)
+
+    def act(self, obs: np.ndarray) -> PolicyOutput:
+        from gymnasium import spaces
+        from stable_baselines3.common.distributions import (
+            CategoricalDistribution,
+            DiagGaussianDistribution,
+            MultiCategoricalDistribution,
+        )
+
+        th = self._torch
+        pol = self.policy
+        obs = np.asarray(obs, dtype=np.float32)
+        with th.no_grad():
+            obs_t, _ = pol.obs_to_tensor(obs)
+            feats = pol.extract_features(obs_t, pol.pi_features_extractor)
+            if isinstance(feats, tuple):
+                feats = feats[0]
+            latent = pol.mlp_extractor.forward_actor(feats)
+            dist = pol._get_action_dist_from_latent(latent)
+            actions = dist.get_actions(deterministic=self.deterministic).cpu().numpy()
+            probs = mean = None
+            if isinstance(dist, CategoricalDistribution):
+                probs = dist.distribution.probs.cpu().numpy()
+            elif isinstance(dist, MultiCategoricalDistribution):
+                joint = getattr(dist, "joint", None)  # forl_ma's batched (B, L, n) head
+                if joint is not None:
+                    probs = joint.probs.cpu().numpy()
+                else:
+                    probs = np.stack([d.probs.cpu().numpy() for d in dist.distribution], axis=1)
+            elif isinstance(dist, DiagGaussianDistribution):
+                mean = dist.distribution.mean.cpu().numpy()
+            hidden = latent.cpu().numpy().astype(np.float32)
+        space = pol.action_space
+        if isinstance(space, spaces.Box):
+            actions = np.clip(actions, space.low, space.high).astype(np.float32)
+            if mean is not None:
+                mean = mean.astype(np.float32)
+        else:
+            actions = actions.astype(np.int64)
+        return PolicyOutput(actions=actions, probs=probs, mean=mean, hidden=hidden)
+
+
+class CallablePolicy(ProbePolicy):
+    """A policy given as functions of the observation.
+
+    :param fn: ``fn(obs) -> action`` on a single observation (``batched=False``) or
+        ``fn(obs_batch) -> actions`` (``batched=True``).
+    :param probs_fn: optional, same calling convention, returns action probabilities (discrete)
+        or the action mean (continuous, with ``continuous=True``).
+    :param markov: ``False`` for controllers with internal state (clock); see module doc.
+    :param reset_fn: optional ``reset_fn(seed)`` called at episode start.
+    """
+
+    def __init__(
+        self,
+        fn: Callable,
+        probs_fn: Callable | None = None,
+        batched: bool = False,
+        markov: bool = True,
+        continuous: bool = False,
+        reset_fn: Callable | None = None,
+        name: str = "callable",
+    ):
+        self.fn = fn
+        self.probs_fn = probs_fn
+        self.batched = batched
+        self.markov = markov
+        self.continuous = continuous
+        self.reset_fn = reset_fn
+        self.name = name
+
+    def reset(self, seed: int | None = None) -> None:
+        if self.reset_fn is not None:
+            self.reset_fn(seed)
+
+    def _call(self, f, obs):
+        if self.batched:
+            return np.asarray(f(obs))
+        return np.stack([np.asarray(f(o)) for o in obs])
+
+    def act(self, obs: np.ndarray) -> PolicyOutput:
+        obs = np.asarray(obs)
+        actions = self._call(self.fn, obs)
+        probs = mean = None
+        if self.probs_fn is not None:
+            extra = self._call(self.probs_fn, obs).astype(np.float64)
+            if self.continuous:
+                mean = extra
+            else:
+                probs = extra
+        if self.continuous:
+            actions = actions.astype(np.float32)
+        else:
+            actions = actions.astype(np.int64)
+        return PolicyOutput(actions=actions, probs=probs, mean=mean)
+
+
+def as_probe_policy(obj, deterministic: bool = True) -> ProbePolicy:
+    """Turn an SB3 model, a :class:`ProbePolicy` or a callable ``obs -> action`` into a
+    :class:`ProbePolicy`. Scripted controllers that are not functions of the observation should
+    be wrapped explicitly with ``CallablePolicy(..., markov=False, reset_fn=...)``."""
+    if isinstance(obj, ProbePolicy):
+        return obj
+    if hasattr(obj, "policy") and hasattr(obj, "predict"):
+        return SB3Policy(obj, deterministic=deterministic, name=type(obj).__name__)
+    if callable(obj):
+        return CallablePolicy(obj, name=getattr(obj, "__name__", "callable"))
+    raise TypeError(f"cannot use {type(obj).__name__} as a policy: need an SB3 model, a ProbePolicy or a callable")
