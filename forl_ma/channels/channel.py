@@ -221,7 +221,8 @@ class Channel:
 
     def reset(self, seed: int | None = None, *, clear_subscriptions: bool = False) -> None:
         """Start a new episode: drop every message (delivered or in flight) and restart the
-        clock; stages are reset with ``seed`` (``Loss`` re-seeds only when a seed is given).
+        clock. Stage i is reset with ``seed + i`` (distinct streams per stage) or None; a
+        :class:`~forl_ma.channels.delivery.Loss` re-seeds only when a seed is given.
         Subscriptions are kept unless ``clear_subscriptions``."""
         if clear_subscriptions:
             self._inboxes.clear()

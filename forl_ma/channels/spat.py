@@ -38,6 +38,7 @@ information covers (``T = floor(end - now)``); nothing is padded beyond it.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
@@ -66,6 +67,13 @@ _EPS = 1e-9
 
 def state_green(state: str) -> np.ndarray:
     """Green flags of a SUMO state string: shape ``(len(state),)`` int8, 1 green / 0 red."""
+    if not isinstance(state, str):
+        raise ValueError(f"signal state must be a non-empty string, got {state!r}")
+    return np.array(_green_flags(state), dtype=np.int8)
+
+
+@functools.lru_cache(maxsize=1024)
+def _green_flags(state: str) -> tuple[int, ...]:
     if not isinstance(state, str) or not state:
         raise ValueError(f"signal state must be a non-empty string, got {state!r}")
     bad = set(state) - GREEN_CHARS - RED_CHARS
@@ -74,7 +82,7 @@ def state_green(state: str) -> np.ndarray:
             f"signal state {state!r} has unknown characters {sorted(bad)}; "
             "allowed: G g O o (green) and r y u s (red)"
         )
-    return np.fromiter((c in GREEN_CHARS for c in state), dtype=np.int8, count=len(state))
+    return tuple(int(c in GREEN_CHARS) for c in state)
 
 
 def transition_state(old: str, new: str) -> str:
@@ -83,7 +91,7 @@ def transition_state(old: str, new: str) -> str:
     ``r`` elsewhere."""
     if len(old) != len(new):
         raise ValueError(f"states have different lengths: {old!r} ({len(old)}) vs {new!r} ({len(new)})")
-    go, gn = state_green(old), state_green(new)
+    go, gn = _green_flags(old), _green_flags(new)
     return "".join(
         (o if n_g else "y") if o_g else "r" for o, o_g, n_g in zip(old, go, gn)
     )
@@ -218,7 +226,7 @@ def _sample(segments: list[Segment], now: float, seconds: int) -> np.ndarray:
         return np.zeros((n, 0), dtype=np.int8)
     starts = np.array([s[0] for s in segments])
     ends = np.array([s[1] for s in segments])
-    red = 1 - np.stack([state_green(s[2]) for s in segments]).astype(np.int32)  # (S, n_links)
+    red = 1 - np.array([_green_flags(s[2]) for s in segments], dtype=np.int32)  # (S, n_links)
     red_cum = np.vstack([np.zeros((1, red.shape[1]), np.int32), np.cumsum(red, axis=0)])
     a = now + np.arange(seconds)
     b = a + 1.0
