@@ -1,0 +1,119 @@
+"""Return–forecastability frontier on LunarLander (paper Figure 1 / Table 1, reduced scale).
+
+Trains plain PPO and FoRL (RC+LC, L=5) at a few κ/λ settings for the same budget and seed,
+evaluates each over deterministic episodes, and prints r_env, IF(2), IF(5) per run plus the
+share of PPO's r_env each FoRL run keeps. Runs go in parallel worker processes (``--jobs``).
+
+    python benchmarks/lunarlander_frontier.py --timesteps 1000000 --jobs 2
+
+Writes ``results/lunarlander_frontier/{frontier.csv,frontier.json,frontier.png}`` and one run
+folder per setting (model, config, metrics). An existing finished run folder is reused, so an
+interrupted sweep resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import sys
+import time
+from pathlib import Path
+
+from forl_ma.agents.evaluation import evaluate_policy
+from forl_ma.agents.training import EnvFactory, TrainConfig, load_run, train
+from forl_ma.utils import write_csv_atomic, write_json_atomic
+
+#: (name, method, kappa, lam): the paper sweeps κ for RC and λ for LC; RC+LC combines them.
+SETTINGS = [
+    ("ppo", "ppo", 0.0, 0.0),
+    ("forl_rc+lc_k0.02_l0.5", "rc+lc", 0.02, 0.5),
+    ("forl_rc+lc_k0.05_l0.5", "rc+lc", 0.05, 0.5),
+    ("forl_rc+lc_k0.1_l0.5", "rc+lc", 0.1, 0.5),
+    ("forl_rc+lc_k0.2_l0.5", "rc+lc", 0.2, 0.5),
+]
+
+
+def run_one(args: tuple) -> dict:
+    name, method, kappa, lam, timesteps, seed, out, episodes = args
+    run_dir = Path(out) / name
+    if not (run_dir / "model.zip").exists() or json.loads((run_dir / "run.json").read_text()).get("status") != "completed":
+        if (run_dir / "model.zip").exists():
+            (run_dir / "model.zip").unlink()
+        cfg = TrainConfig(env="lunarlander_v0", method=method, horizon=5, kappa=kappa, lam=lam, beta=1.0,
+                          timesteps=timesteps, seed=seed)
+        print(f"[{name}] training {timesteps:,} steps", flush=True)
+        train(cfg, run_dir, progress_bar=False, print_every_s=60)
+    config, model = load_run(run_dir)
+    factory = EnvFactory.from_config(config)
+    result = evaluate_policy(model, factory, episodes=episodes, deterministic=True, seed=10_000 + seed)
+    run_info = json.loads((run_dir / "run.json").read_text())
+    row = {
+        "name": name, "method": method, "kappa": config.kappa, "lam": config.lam, "horizon": config.horizon if config.forl else None,
+        "timesteps": run_info.get("timesteps"), "train_steps_per_s": run_info.get("steps_per_s"), "seed": seed,
+        "episodes": episodes, "r_env": result["r_env_mean"], "r_env_std": result["r_env_std"],
+        "IF_2": result.get("IF", {}).get(2), "IF_5": result.get("IF", {}).get(5),
+    }
+    write_json_atomic(run_dir / "eval.json", result)
+    print(f"[{name}] r_env {row['r_env']:.1f}  IF(5) {row['IF_5']}", flush=True)
+    return row
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--timesteps", type=int, default=1_000_000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--out", default="results/lunarlander_frontier")
+    p.add_argument("--only", nargs="*", help="names of settings to run (default all)")
+    a = p.parse_args(argv)
+    settings = [s for s in SETTINGS if not a.only or s[0] in a.only]
+    jobs = [(n, m, k, l, a.timesteps, a.seed, a.out, a.episodes) for n, m, k, l in settings]
+    t0 = time.time()
+    with mp.get_context("forkserver").Pool(a.jobs) as pool:
+        rows = pool.map(run_one, jobs, chunksize=1)
+    ppo = next((r for r in rows if r["method"] == "ppo"), None)
+    for r in rows:
+        r["r_env_share_of_ppo"] = (r["r_env"] / ppo["r_env"]) if ppo and ppo["r_env"] > 0 else None
+    out = Path(a.out)
+    write_csv_atomic(out / "frontier.csv", rows)
+    write_json_atomic(out / "frontier.json", {"rows": rows, "wall_s": time.time() - t0, "argv": sys.argv})
+    print_table(rows)
+    plot(rows, out / "frontier.png")
+    ok = [r for r in rows if r["method"] != "ppo" and (r["r_env_share_of_ppo"] or 0) >= 0.9 and (r["IF_5"] or 0) >= 0.6]
+    print(f"\nFoRL settings keeping ≥90% of PPO's r_env with IF(5) ≥ 60%: {[r['name'] for r in ok] or 'none'}")
+    return 0
+
+
+def print_table(rows: list[dict]) -> None:
+    fmt = "{:<24} {:>7} {:>6} {:>9} {:>8} {:>8} {:>8} {:>9}"
+    print(fmt.format("run", "kappa", "lam", "r_env", "±std", "IF(2)%", "IF(5)%", "%PPO"))
+    for r in rows:
+        pct = lambda v: "-" if v is None else f"{100 * v:.1f}"
+        print(fmt.format(r["name"], r["kappa"], r["lam"], f"{r['r_env']:.1f}", f"{r['r_env_std']:.1f}",
+                         pct(r["IF_2"]), pct(r["IF_5"]), pct(r["r_env_share_of_ppo"])))
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for r in rows:
+        x = 0.0 if r["IF_5"] is None else 100 * r["IF_5"]
+        ax.errorbar(x, r["r_env"], yerr=r["r_env_std"], fmt="o", capsize=3, label=r["name"])
+    ax.set_xlabel("IF(5) [%]")
+    ax.set_ylabel("r_env (mean ± std over evaluation episodes)")
+    ax.set_title("LunarLander: return vs internal forecast accuracy")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=120)
+    tmp.replace(path)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,128 @@
+"""Training-time logging of what FoRL is about: r_env, r_pred, IF(h) and policy entropy.
+
+SB3's own ``rollout/ep_rew_mean`` is the *shaped* return r* = r_env + r_pred; this callback logs
+the two parts separately (``forl/ep_r_env``, ``forl/ep_r_pred``, means over the last 100
+episodes), the Internal Forecast accuracy ``forl/IF_h`` (discrete, share of exact windows) or
+``forl/ERR_h`` (continuous, Σ‖Â − A‖₂) over the windows closed during the last rollout, and the
+executed head's entropy (``train/entropy_executed``, from the FoRL trainers). Each rollout
+appends one row to ``metrics.csv``/``metrics.json`` in the run folder (rewritten atomically)
+and, when there is no progress bar, prints one line with steps/s.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict, deque
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from forl_ma.utils import write_csv_atomic, write_json_atomic
+
+
+class ForecastMetricsCallback(BaseCallback):
+    """Log r_env / r_pred / IF(h) per rollout; optionally keep metrics files in ``run_dir``.
+
+    Args:
+        run_dir: folder for ``metrics.csv`` and ``metrics.json`` (None: log only).
+        print_every_s: print a progress line at most this often [wall s]; None to stay quiet.
+        total_timesteps: for the progress line's "x / total".
+    """
+
+    def __init__(self, run_dir: str | Path | None = None, print_every_s: float | None = None, total_timesteps: int | None = None):
+        super().__init__()
+        self.run_dir = Path(run_dir) if run_dir is not None else None
+        self.print_every_s = print_every_s
+        self.total_timesteps = total_timesteps
+        self.rows: list[dict] = []
+
+    def _on_training_start(self) -> None:
+        n = self.training_env.num_envs
+        self._ep_env = np.zeros(n)
+        self._ep_pred = np.zeros(n)
+        self._done_env: deque[float] = deque(maxlen=100)
+        self._done_pred: deque[float] = deque(maxlen=100)
+        self._done_len: deque[int] = deque(maxlen=100)
+        self._episodes = 0
+        self._t0 = time.time()
+        self._last_print = 0.0
+        self._reset_window()
+
+    def _reset_window(self) -> None:
+        self._hits: dict[int, float] = defaultdict(float)
+        self._counts: dict[int, int] = defaultdict(int)
+        self._continuous = False
+        self._rollout_t0 = time.time()
+        self._rollout_steps0 = self.num_timesteps
+
+    def _on_rollout_start(self) -> None:
+        self._reset_window()
+
+    def _on_step(self) -> bool:
+        infos = self.locals["infos"]
+        rewards = self.locals["rewards"]
+        for i, info in enumerate(infos):
+            if info.get("dead"):
+                continue
+            self._ep_env[i] += info.get("r_env", rewards[i])
+            self._ep_pred[i] += info.get("r_pred", 0.0)
+            outcomes = info.get("forecast_hits")
+            if outcomes is None and "forecast_errors" in info:
+                outcomes = info["forecast_errors"]
+                self._continuous = True
+            if outcomes:
+                for h, v in outcomes.items():
+                    self._hits[h] += float(v)
+                    self._counts[h] += 1
+            if "episode" in info:
+                self._done_env.append(self._ep_env[i])
+                self._done_pred.append(self._ep_pred[i])
+                self._done_len.append(info["episode"]["l"])
+                self._episodes += 1
+                self._ep_env[i] = 0.0
+                self._ep_pred[i] = 0.0
+        return True
+
+    def _on_rollout_end(self) -> None:
+        now = time.time()
+        row: dict = {
+            "timesteps": self.num_timesteps,
+            "wall_s": round(now - self._t0, 2),
+            "steps_per_s": round((self.num_timesteps - self._rollout_steps0) / max(now - self._rollout_t0, 1e-9), 1),
+            "episodes": self._episodes,
+        }
+        if self._done_env:
+            row["ep_r_env"] = float(np.mean(self._done_env))
+            row["ep_r_pred"] = float(np.mean(self._done_pred))
+            row["ep_len"] = float(np.mean(self._done_len))
+        prefix = "ERR" if self._continuous else "IF"
+        for h in sorted(self._counts):
+            row[f"{prefix}_{h}"] = self._hits[h] / self._counts[h]
+        train_values = self.model.logger.name_to_value
+        for key in ("train/entropy_executed", "train/entropy_loss", "train/forecast_loss"):
+            if key in train_values:
+                row[key.split("/", 1)[1]] = float(train_values[key])
+        for key, value in row.items():
+            if key not in ("timesteps", "entropy_executed", "entropy_loss", "forecast_loss"):
+                self.logger.record(f"forl/{key}", value)
+        self.rows.append(row)
+        if self.run_dir is not None:
+            write_csv_atomic(self.run_dir / "metrics.csv", self.rows)
+            write_json_atomic(self.run_dir / "metrics.json", self.rows)
+        if self.print_every_s is not None and now - self._last_print >= self.print_every_s:
+            self._last_print = now
+            print(format_progress(row, self.total_timesteps), flush=True)
+
+
+def format_progress(row: dict, total: int | None) -> str:
+    """One progress line: steps, steps/s, r_env, r_pred and the longest IF/ERR horizon."""
+    parts = [f"steps {row['timesteps']:,}" + (f"/{total:,}" if total else ""), f"{row['steps_per_s']:.0f} steps/s"]
+    if "ep_r_env" in row:
+        parts.append(f"r_env {row['ep_r_env']:.1f}")
+        parts.append(f"r_pred {row['ep_r_pred']:.2f}")
+    forecast_keys = [k for k in row if k.startswith(("IF_", "ERR_"))]
+    if forecast_keys:
+        k = forecast_keys[-1]
+        parts.append(f"{k.replace('_', '(')}) {100 * row[k]:.1f}%" if k.startswith("IF") else f"{k} {row[k]:.3f}")
+    return " | ".join(parts)

@@ -1,0 +1,82 @@
+"""Evaluate a policy on a PettingZoo env: r_env per episode and Internal Forecast accuracy IF(h).
+
+IF(h) (DESIGN.md): the share of steps t whose announced (A_t, Â_{t+1}, …, Â_{t+h−1}) equals the
+executed (A_t, …, A_{t+h−1}), over the steps whose window ends inside the episode; h = 2..L.
+For continuous actions ERR(h) = mean Σ_{k=1}^{h−1} ‖Â^{(k)}_t − A_{t+k}‖₂ instead.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any, Callable
+
+import numpy as np
+from pettingzoo import ParallelEnv
+
+
+def evaluate_policy(
+    model: Any,
+    env_fn: Callable[[], ParallelEnv],
+    episodes: int = 20,
+    deterministic: bool = True,
+    seed: int = 0,
+) -> dict:
+    """Run ``episodes`` episodes (episode i resets with ``seed + i``) with a shared-parameter policy.
+
+    Args:
+        model: anything with SB3's ``predict(obs_batch, deterministic=...)``.
+        env_fn: builds the env (a FoRLWrapper for FoRL models).
+    Returns:
+        dict with ``r_env_mean``, ``r_env_std``, ``r_env_per_episode`` (mean over agents of each
+        agent's episode sum of r_env), ``IF`` / ``ERR`` {h: value}, ``episode_length_mean``,
+        and ``episode_metrics`` (per episode, when the env reports ``infos[agent]["episode_metrics"]``).
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes must be ≥ 1, got {episodes}")
+    env = env_fn()
+    returns, lengths, metrics = [], [], []
+    hits: dict[int, float] = defaultdict(float)
+    counts: dict[int, int] = defaultdict(int)
+    continuous = False
+    try:
+        for ep in range(episodes):
+            obs, _ = env.reset(seed=seed + ep)
+            ep_ret: dict[str, float] = defaultdict(float)
+            steps = 0
+            last_infos: dict = {}
+            while env.agents:
+                agents = list(env.agents)
+                batch = np.stack([np.asarray(obs[a]) for a in agents])
+                actions, _ = model.predict(batch, deterministic=deterministic)
+                obs, rewards, _, _, infos = env.step({a: actions[i] for i, a in enumerate(agents)})
+                steps += 1
+                for a in agents:
+                    info = infos.get(a, {})
+                    ep_ret[a] += float(info.get("r_env", rewards.get(a, 0.0)))
+                    outcomes = info.get("forecast_hits")
+                    if outcomes is None and "forecast_errors" in info:
+                        outcomes, continuous = info["forecast_errors"], True
+                    for h, v in (outcomes or {}).items():
+                        hits[h] += float(v)
+                        counts[h] += 1
+                last_infos = infos
+            returns.append(float(np.mean(list(ep_ret.values()))))
+            lengths.append(steps)
+            ep_metrics = {a: i["episode_metrics"] for a, i in last_infos.items() if "episode_metrics" in i}
+            if ep_metrics:
+                metrics.append(ep_metrics)
+    finally:
+        env.close()
+    result = {
+        "episodes": episodes,
+        "deterministic": deterministic,
+        "seed": seed,
+        "r_env_mean": float(np.mean(returns)),
+        "r_env_std": float(np.std(returns)),
+        "r_env_per_episode": returns,
+        "episode_length_mean": float(np.mean(lengths)),
+        ("ERR" if continuous else "IF"): {int(h): hits[h] / counts[h] for h in sorted(counts)},
+    }
+    if metrics:
+        result["episode_metrics"] = metrics
+    return result
