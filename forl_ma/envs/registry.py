@@ -11,6 +11,10 @@ from pettingzoo import ParallelEnv
 ENV_MODULES: dict[str, str] = {
     "lunarlander_v0": "forl_ma.envs.lunarlander_v0",
     "highway_v0": "forl_ma.envs.highway_v0",
+    "intersection_v0": "forl_ma.envs.intersection_v0",
+    "arterial_v0": "forl_ma.envs.arterial_v0",
+    "grid_v0": "forl_ma.envs.grid_v0",
+    "tsc_v0": "forl_ma.envs.tsc_v0",
 }
 
 

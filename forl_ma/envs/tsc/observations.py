@@ -1,0 +1,70 @@
+"""Observation functions: ``obs = fn(signal, measurement)`` with ``fn.space(signal)``.
+
+Replace the default by any object with the same two methods (``observation_fn=`` of the env).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from gymnasium import spaces
+
+from forl_ma.envs.tsc.measurements import SignalMeasurement
+from forl_ma.envs.tsc.traffic_signal import TrafficSignal
+
+VEHICLE_SPACING_M = 7.5  #: jam spacing used for lane capacity (5 m car + 2.5 m gap)
+
+
+class DefaultObservation:
+    """Paper observation (appendix A.2): phase, volume per approach, 10 m cell occupancy.
+
+    Flat ``float32`` vector, all entries in [0, 1], of length
+    ``n_green + 2 + n_approaches + n_incoming_lanes * n_cells``:
+
+    - one-hot of the current green (the target green during a transition), ``n_green``;
+    - ``in_transition`` (1 during yellow/all-red), 1;
+    - time the green has been shown / ``time_norm_s``, clipped to 1, 1;
+    - incoming volume per approach: vehicles on its incoming lanes / their jam capacity
+      (Σ lane length / 7.5 m), clipped to 1, ``n_approaches`` (edge order of
+      ``signal.approaches``);
+    - cell occupancy (Genders & Razavi 2019): each incoming lane cut into
+      ``n_cells = ceil(obs_distance_m / cell_length_m)`` cells upstream of the stop line;
+      a cell is 1 if a vehicle front lies in it. Lanes shorter than ``obs_distance_m`` leave
+      their far cells 0 (upstream lanes are not followed).
+    """
+
+    def __init__(self, obs_distance_m: float = 100.0, cell_length_m: float = 10.0,
+                 time_norm_s: float = 60.0) -> None:
+        if obs_distance_m <= 0 or cell_length_m <= 0 or time_norm_s <= 0:
+            raise ValueError("obs_distance_m, cell_length_m and time_norm_s must be > 0")
+        self.obs_distance_m = float(obs_distance_m)
+        self.cell_length_m = float(cell_length_m)
+        self.time_norm_s = float(time_norm_s)
+        self.n_cells = int(math.ceil(self.obs_distance_m / self.cell_length_m))
+
+    def size(self, signal: TrafficSignal) -> int:
+        return signal.n_green + 2 + len(signal.approaches) + len(signal.incoming_lanes) * self.n_cells
+
+    def space(self, signal: TrafficSignal) -> spaces.Box:
+        return spaces.Box(0.0, 1.0, shape=(self.size(signal),), dtype=np.float32)
+
+    def __call__(self, signal: TrafficSignal, m: SignalMeasurement) -> np.ndarray:
+        obs = np.zeros(self.size(signal), dtype=np.float32)
+        obs[signal.green] = 1.0
+        k = signal.n_green
+        obs[k] = 1.0 if signal.in_transition else 0.0
+        obs[k + 1] = min(1.0, signal.time_in_green(m.now) / self.time_norm_s)
+        k += 2
+        lane_pos = {ln: i for i, ln in enumerate(signal.incoming_lanes)}
+        for lanes in signal.approaches.values():
+            cap = sum(signal.lane_lengths[ln] for ln in lanes) / VEHICLE_SPACING_M
+            veh = sum(m.vehicles[lane_pos[ln]] for ln in lanes)
+            obs[k] = min(1.0, veh / max(cap, 1.0))
+            k += 1
+        nc = self.n_cells
+        for i, d in enumerate(m.distances):
+            if d.size:
+                cells = np.floor(d[(d >= 0) & (d < self.obs_distance_m)] / self.cell_length_m).astype(int)
+                obs[k + i * nc + cells] = 1.0
+        return obs

@@ -1,0 +1,456 @@
+"""The generic traffic-signal PettingZoo ``ParallelEnv`` over any SUMO network.
+
+One agent per traffic light (agent id = SUMO tls id); a decision every ``delta_t`` s;
+SUMO is stepped one second at a time inside a decision, with optional listeners called
+after every simulated second (the GLOSA hook). Episodes only truncate (at
+``episode_seconds``), never terminate. See :mod:`forl_ma.envs.tsc.traffic_signal` for the
+action/transition rule, :mod:`~forl_ma.envs.tsc.observations`, :mod:`~forl_ma.envs.tsc.rewards`
+and :mod:`~forl_ma.envs.tsc.metrics` for what the agents see and what is reported.
+
+``infos[agent]`` at every step:
+
+- ``sim_time`` [s] of the decision, ``green_phase`` (index), ``in_transition`` (bool),
+  ``action_mask`` (``int8``, shape ``(n_green,)``), ``signal_state`` (SUMO state string);
+- ``reward_terms`` {``waiting`` [veh·s], ``braking`` [m/s²], ``co2`` [g]} (all ≤ 0);
+- ``incoming_halting``, ``incoming_vehicles`` (aligned with ``signal.incoming_lanes``),
+  ``outgoing_vehicles`` (``signal.outgoing_lanes``) — used by scripted controllers;
+- ``metrics``: running counts since reset (``departed``, ``arrived``, ``teleports``,
+  ``waiting_veh_s`` and ``co2_kg`` on the controlled incoming lanes,
+  ``running_mean_waiting_s`` = waiting_veh_s / departed);
+- at truncation also ``episode_metrics`` (network-wide, from SUMO's tripinfo records, see
+  :func:`forl_ma.envs.tsc.metrics.summarize`): ``mean_waiting_time_s``, ``total_co2_kg``,
+  ``stops_per_vehicle``, ``throughput``, ``teleports``, ... The per-vehicle records of the
+  last episode stay available as :attr:`TSCParallelEnv.vehicle_records`.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from forl_ma.envs.tsc.demand import DemandSpec, write_route_file
+from forl_ma.envs.tsc.measurements import LaneSampler, SignalMeasurement
+from forl_ma.envs.tsc.metrics import VehicleRecord, parse_tripinfo, summarize
+from forl_ma.envs.tsc.network import NetworkError, build_signals, read_net
+from forl_ma.envs.tsc.observations import DefaultObservation
+from forl_ma.envs.tsc.rewards import DEFAULT_WEIGHTS, reward_terms, weighted_reward
+from forl_ma.envs.tsc.simulation import Simulation, SimulationError
+from forl_ma.envs.tsc.traffic_signal import TrafficSignal
+
+StepListener = Callable[["TSCParallelEnv"], Any]
+SUMO_PROGRAMS = ("static", "actuated")
+ACTUATED_PROGRAM_ID = "forl_actuated"
+
+
+class TSCParallelEnv(ParallelEnv):
+    """Traffic-signal control on a SUMO network (PettingZoo parallel API).
+
+    Parameters
+    ----------
+    net_file, route_file:
+        SUMO ``.net.xml`` and ``.rou.xml``. ``route_file`` may be omitted if ``demand``
+        is given (fringe-to-fringe flows are then generated, see :mod:`.demand`).
+    demand:
+        Demand specification (veh/h per approach; number, profile name, mapping or callable);
+        overrides ``route_file``.
+    seed:
+        SUMO ``--seed`` of the first episode; later episodes use ``seed + k`` unless
+        ``reset(seed=...)`` is given. Same seed → identical observations and rewards.
+    episode_seconds:
+        Simulated seconds per episode (truncation), after ``warmup_seconds``.
+    delta_t, yellow_time, all_red_time, min_green:
+        Decision period and transition timings [s]; ``yellow_time=None`` takes the
+        network's own yellow duration.
+    obs_distance_m, cell_length_m:
+        Cell-occupancy range and cell size [m] of the default observation.
+    reward_weights, reward_scale, reward_fn:
+        Default reward ``reward_scale · Σ w_k term_k`` (:mod:`.rewards`); or a custom
+        ``reward_fn(terms: dict, measurement) -> float``.
+    observation_fn:
+        Object with ``space(signal) -> Box`` and ``__call__(signal, measurement) -> ndarray``.
+    backend:
+        ``"libsumo"`` (default, one simulation per process) or ``"traci"``.
+    render_mode:
+        ``None`` or ``"human"`` (sumo-gui; needs ``backend="traci"`` and a display).
+    sumo_programs:
+        ``{tls_id: "static" | "actuated"}``: lights run by SUMO instead of the actions
+        (baselines): ``"static"`` = the network's fixed-time program, ``"actuated"`` = an
+        actuated program built from it (gap-based, minDur 5 s, maxDur 2× the green).
+        Their actions are validated but not applied; ``infos`` report what SUMO shows.
+    emissions:
+        Enable SUMO's emissions device so per-vehicle CO2 is recorded (``total_co2_kg``).
+        Costs simulation speed; with ``False`` ``total_co2_kg`` is NaN (the CO2 reward term,
+        computed per lane, still works).
+    time_to_teleport:
+        SUMO ``--time-to-teleport`` [s] (-1 disables teleports).
+    tls_ids:
+        Control only these lights (default: every light with a green phase).
+    additional_files, sumo_args:
+        Extra ``-a`` files and raw SUMO options.
+    """
+
+    metadata = {"name": "tsc_v0", "render_modes": ["human"], "is_parallelizable": True}
+
+    def __init__(
+        self,
+        net_file: str,
+        route_file: str | None = None,
+        *,
+        demand: DemandSpec | None = None,
+        seed: int = 0,
+        episode_seconds: int = 3600,
+        warmup_seconds: int = 0,
+        delta_t: int = 3,
+        yellow_time: int | None = 3,
+        all_red_time: int = 0,
+        min_green: int = 0,
+        obs_distance_m: float = 100.0,
+        cell_length_m: float = 10.0,
+        reward_weights: Mapping[str, float] | None = None,
+        reward_scale: float = 1.0,
+        reward_fn: Callable[[dict, SignalMeasurement], float] | None = None,
+        observation_fn: Any = None,
+        backend: str = "libsumo",
+        render_mode: str | None = None,
+        sumo_programs: Mapping[str, str] | None = None,
+        emissions: bool = True,
+        time_to_teleport: float = 300,
+        tls_ids: Sequence[str] | None = None,
+        additional_files: Sequence[str] = (),
+        sumo_args: Sequence[str] = (),
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if render_mode == "human" and backend != "traci":
+            raise ValueError('render_mode="human" opens sumo-gui, which needs backend="traci"')
+        if backend not in ("libsumo", "traci"):
+            raise ValueError(f"backend must be 'libsumo' or 'traci', got {backend!r}")
+        if int(episode_seconds) != episode_seconds or episode_seconds < 1:
+            raise ValueError(f"episode_seconds must be a positive integer, got {episode_seconds!r}")
+        if int(warmup_seconds) != warmup_seconds or warmup_seconds < 0:
+            raise ValueError(f"warmup_seconds must be a non-negative integer, got {warmup_seconds!r}")
+        self.render_mode = render_mode
+        self.backend = backend
+        self.net_file = os.path.abspath(os.fspath(net_file))
+        self.episode_seconds = int(episode_seconds)
+        self.warmup_seconds = int(warmup_seconds)
+        self.delta_t = int(delta_t)
+        self.emissions = bool(emissions)
+        self.time_to_teleport = time_to_teleport
+        self.reward_weights = dict(DEFAULT_WEIGHTS if reward_weights is None else reward_weights)
+        self.reward_scale = float(reward_scale)
+        self.reward_fn = reward_fn
+        self.observation_fn = observation_fn or DefaultObservation(obs_distance_m, cell_length_m)
+        self.sumo_args = [str(a) for a in sumo_args]
+        self._tmpdir: str | None = None
+
+        net = read_net(self.net_file)
+        #: agent id → :class:`TrafficSignal` (static description + per-episode dynamics).
+        self.signals: dict[str, TrafficSignal] = build_signals(
+            net, self.net_file, tls_ids=tls_ids, delta_t=delta_t, yellow_time=yellow_time,
+            all_red_time=all_red_time, min_green=min_green,
+        )
+        self.sumo_programs = dict(sumo_programs or {})
+        for tid, prog in self.sumo_programs.items():
+            if tid not in self.signals:
+                raise ValueError(f"sumo_programs names unknown traffic light {tid!r}; lights: {sorted(self.signals)}")
+            if prog not in SUMO_PROGRAMS:
+                raise ValueError(f"sumo_programs[{tid!r}] must be one of {SUMO_PROGRAMS}, got {prog!r}")
+
+        self._demand = demand
+        if demand is not None:
+            self.route_file = ""
+            self._write_demand()
+        elif route_file is None:
+            raise ValueError("give route_file=... or demand=... (no traffic otherwise)")
+        else:
+            self.route_file = os.path.abspath(os.fspath(route_file))
+            if not os.path.isfile(self.route_file):
+                raise NetworkError(f"route file not found: {self.route_file!r}")
+        self.additional_files = [os.path.abspath(os.fspath(f)) for f in additional_files]
+        for f in self.additional_files:
+            if not os.path.isfile(f):
+                raise NetworkError(f"additional file not found: {f!r}")
+        self._user_additional = list(self.additional_files)
+        if "actuated" in self.sumo_programs.values():
+            self.additional_files.append(self._write_actuated_programs())
+
+        self.possible_agents: list[str] = list(self.signals)
+        self.agents: list[str] = []
+        self._obs_spaces = {a: self.observation_fn.space(s) for a, s in self.signals.items()}
+        self._act_spaces = {a: spaces.Discrete(s.n_green) for a, s in self.signals.items()}
+        self._base_seed = int(seed)
+        self._episode = 0
+        self._sampler = LaneSampler(self.signals.values())
+        self.sim: Simulation | None = None
+        self._step_listeners: list[StepListener] = []
+        self._reset_listeners: list[StepListener] = []
+        self._end_time = 0.0
+        self.vehicle_records: list[VehicleRecord] = []
+        self.episode_metrics: dict[str, float] | None = None
+
+    # ------------------------------------------------------------------ spaces
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Discrete:
+        return self._act_spaces[agent]
+
+    # ------------------------------------------------------------------ hooks
+    def add_step_listener(self, fn: StepListener) -> StepListener:
+        """Call ``fn(env)`` after **every simulated second** (inside a decision step).
+
+        ``env.conn`` is the backend (libsumo module or traci connection): read vehicles,
+        call ``env.conn.vehicle.setSpeed``/``slowDown``; ``env.sim_time`` is the time [s].
+        Listeners stay registered across resets. Returns ``fn``.
+        """
+        self._step_listeners.append(fn)
+        return fn
+
+    def remove_step_listener(self, fn: StepListener) -> None:
+        self._step_listeners.remove(fn)
+
+    def add_reset_listener(self, fn: StepListener) -> StepListener:
+        """Call ``fn(env)`` right after every reset started a simulation (before warm-up)."""
+        self._reset_listeners.append(fn)
+        return fn
+
+    @property
+    def conn(self) -> Any:
+        """Backend API of the running simulation (``libsumo`` or a traci ``Connection``)."""
+        if self.sim is None or not self.sim.running:
+            raise SimulationError("no simulation is running; call reset()")
+        return self.sim.conn
+
+    @property
+    def sim_time(self) -> float:
+        """Current simulated time [s] (0 before the first reset)."""
+        return self.sim.time if self.sim is not None else 0.0
+
+    # ------------------------------------------------------------------ lifecycle
+    def _workdir(self) -> str:
+        if self._tmpdir is None or not os.path.isdir(self._tmpdir):
+            self._tmpdir = tempfile.mkdtemp(prefix="forl_tsc_")
+        return self._tmpdir
+
+    def _write_demand(self) -> None:
+        self.route_file = os.path.join(self._workdir(), "demand.rou.xml")
+        write_route_file(self.net_file, self.route_file, self._demand,
+                         end_s=float(self.warmup_seconds + self.episode_seconds))
+
+    def _ensure_files(self) -> None:
+        """Re-create generated files if :meth:`close` removed them (reset after close)."""
+        if self._demand is not None and not os.path.isfile(self.route_file):
+            self._write_demand()
+        if "actuated" in self.sumo_programs.values() and not all(map(os.path.isfile, self.additional_files)):
+            self.additional_files = self._user_additional + [self._write_actuated_programs()]
+
+    def _write_actuated_programs(self) -> str:
+        path = os.path.join(self._workdir(), "actuated.add.xml")
+        lines = ["<additional>"]
+        for tid, prog in self.sumo_programs.items():
+            if prog != "actuated":
+                continue
+            sig = self.signals[tid]
+            lines.append(f'    <tlLogic id="{tid}" programID="{ACTUATED_PROGRAM_ID}" type="actuated" offset="0">')
+            for ph in sig.fixed_program:
+                if ph.state in sig.green_phases:
+                    lo, hi = min(5.0, ph.duration), max(2.0 * ph.duration, 10.0)
+                    lines.append(f'        <phase duration="{ph.duration:g}" minDur="{lo:g}" maxDur="{hi:g}" state="{ph.state}"/>')
+                else:
+                    lines.append(f'        <phase duration="{ph.duration:g}" state="{ph.state}"/>')
+            lines.append("    </tlLogic>")
+        lines.append("</additional>")
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write("\n".join(lines) + "\n")
+        return path
+
+    def _sumo_cmd(self, seed: int) -> list[str]:
+        self._tripinfo = os.path.join(self._workdir(), f"tripinfo_{self._episode}.xml")
+        args = ["-n", self.net_file, "-r", self.route_file, "--seed", str(seed),
+                "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
+                "--time-to-teleport", str(self.time_to_teleport),
+                "--tripinfo-output", self._tripinfo, "--tripinfo-output.write-unfinished", "true",
+                "--begin", "0"]
+        if self.additional_files:
+            args += ["-a", ",".join(self.additional_files)]
+        if self.emissions:
+            args += ["--device.emissions.probability", "1"]
+        if self.render_mode == "human":
+            args += ["--start", "true", "--quit-on-end", "true"]
+        return args + self.sumo_args
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start a fresh simulation; returns ``(observations, infos)`` at ``warmup_seconds``."""
+        self._close_sim()
+        self._ensure_files()
+        if seed is not None:
+            self._base_seed, self._episode = int(seed), 0
+        episode_seed = self._base_seed + self._episode
+        self.sim = Simulation(self._sumo_cmd(episode_seed), backend=self.backend,
+                              gui=self.render_mode == "human")
+        self._episode += 1
+        self.vehicle_records, self.episode_metrics = [], None
+        conn = self.sim.conn
+        try:
+            now = self.sim.time
+            for tid, sig in self.signals.items():
+                prog = self.sumo_programs.get(tid)
+                pid = ACTUATED_PROGRAM_ID if prog == "actuated" else sig.program_id
+                sig.bind(conn, now, external=prog, program_id=pid)
+            self._sampler.bind(conn)
+            for fn in self._reset_listeners:
+                fn(self)
+            self.agents = list(self.possible_agents)
+            self._end_time = now + self.warmup_seconds + self.episode_seconds
+            for _ in range(self.warmup_seconds):
+                self._advance_one_second()
+        except Exception:
+            self._close_sim()
+            self.agents = []
+            raise
+        meas = self._measure()
+        obs = {a: self.observation_fn(self.signals[a], meas[a]) for a in self.agents}
+        infos = {a: self._info(a, meas[a], None) for a in self.agents}
+        return obs, infos
+
+    def _advance_one_second(self) -> None:
+        for sig in self.signals.values():
+            sig.tick()
+        self.sim.step()
+        self._sampler.sample()
+        for fn in self._step_listeners:
+            fn(self)
+
+    def _measure(self) -> dict[str, SignalMeasurement]:
+        meas = self._sampler.measure()
+        for tid in self.sumo_programs:
+            self.signals[tid].sync_external(self.sim.time)
+        return meas
+
+    def _check_actions(self, actions: Mapping[str, Any]) -> dict[str, int]:
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"actions must be a dict {{agent: action}}, got {type(actions).__name__}")
+        unknown = [a for a in actions if a not in self.signals]
+        if unknown:
+            raise ValueError(f"actions for unknown agents {unknown}; agents are {self.agents}")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"no action for agents {missing}: every live agent must act each step")
+        out = {}
+        for agent, act in actions.items():
+            arr = np.asarray(act)
+            if arr.shape != () or not np.issubdtype(arr.dtype, np.integer) and not (
+                    np.issubdtype(arr.dtype, np.floating) and float(arr) == int(arr)):
+                raise ValueError(f"action for agent {agent!r} must be an integer, got {act!r}")
+            a = int(arr)
+            if not self._act_spaces[agent].contains(a):
+                raise ValueError(f"action {a} for agent {agent!r} outside its action space {self._act_spaces[agent]}")
+            out[agent] = a
+        return out
+
+    def step(self, actions: Mapping[str, Any]):
+        """Apply one decision per agent and simulate ``delta_t`` seconds.
+
+        Returns ``(observations, rewards, terminations, truncations, infos)``; truncation
+        (all agents at once) when ``episode_seconds`` have been simulated.
+        """
+        if self.sim is None or not self.sim.running or not self.agents:
+            raise SimulationError("no running episode: call reset() first")
+        acts = self._check_actions(actions)
+        now = self.sim.time
+        for agent, a in acts.items():
+            self.signals[agent].set_action(a, now)
+        try:
+            for _ in range(self.delta_t):
+                self._advance_one_second()
+                if self.sim.time >= self._end_time:
+                    break
+            meas = self._measure()
+        except SimulationError:
+            self.agents = []
+            self._close_sim()
+            raise
+        except Exception:  # a listener or a TraCI call failed: leave no half-run SUMO behind
+            self.agents = []
+            self._close_sim()
+            raise
+        agents = list(self.agents)
+        obs, rewards, infos = {}, {}, {}
+        for a in agents:
+            m = meas[a]
+            obs[a] = self.observation_fn(self.signals[a], m)
+            terms = reward_terms(m)
+            if self.reward_fn is not None:
+                rewards[a] = float(self.reward_fn(terms, m))
+            else:
+                rewards[a] = weighted_reward(terms, self.reward_weights, self.reward_scale)
+            infos[a] = self._info(a, m, terms)
+        done = self.sim.time >= self._end_time
+        terminations = {a: False for a in agents}
+        truncations = {a: done for a in agents}
+        if done:
+            self._finish_episode()
+            for a in agents:
+                infos[a]["episode_metrics"] = dict(self.episode_metrics)
+            self.agents = []
+        return obs, rewards, terminations, truncations, infos
+
+    def _info(self, agent: str, m: SignalMeasurement, terms: dict | None) -> dict:
+        sig = self.signals[agent]
+        c = self._sampler.counters
+        return {
+            "sim_time": float(m.now),
+            "green_phase": int(sig.green),
+            "in_transition": bool(sig.in_transition),
+            "action_mask": sig.action_mask(m.now),
+            "signal_state": sig.state,
+            "reward_terms": terms if terms is not None else {"waiting": 0.0, "braking": 0.0, "co2": 0.0},
+            "incoming_halting": m.halting,
+            "incoming_vehicles": m.vehicles,
+            "outgoing_vehicles": m.outgoing_vehicles,
+            "metrics": {
+                "departed": float(c.departed), "arrived": float(c.arrived),
+                "teleports": float(c.teleports), "waiting_veh_s": float(c.waiting_veh_s),
+                "co2_kg": c.co2_mg / 1e6,
+                "running_mean_waiting_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
+            },
+        }
+
+    def _finish_episode(self) -> None:
+        teleports = self._sampler.counters.teleports
+        self._close_sim()  # flushes tripinfo (write-unfinished) to disk
+        self.vehicle_records = parse_tripinfo(self._tripinfo)
+        self.episode_metrics = summarize(self.vehicle_records, teleports=teleports)
+        if not self.emissions:
+            self.episode_metrics["total_co2_kg"] = float("nan")
+
+    def _close_sim(self) -> None:
+        if self.sim is not None:
+            self.sim.close()
+            self.sim = None
+
+    def render(self) -> None:
+        """``"human"``: sumo-gui draws itself while the simulation runs; nothing to return."""
+        return None
+
+    def close(self) -> None:
+        """Close SUMO (kills the traci child) and delete temporary files. Idempotent."""
+        self.agents = []
+        self._close_sim()
+        if self._tmpdir is not None:
+            shutil.rmtree(self._tmpdir, ignore_errors=True)
+            self._tmpdir = None
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass

@@ -1,0 +1,44 @@
+"""Reward terms and their combination (paper, appendix A.2).
+
+All three terms are non-positive and per signal (its incoming lanes):
+
+- ``waiting`` = −Σ_{seconds of the decision interval} (vehicles with speed < 0.1 m/s)
+  [veh·s]: −1 per waiting vehicle per simulated second (3 per decision at ``delta_t = 3``);
+- ``braking`` = −Σ_vehicles max(0, −a − 2.5) [m/s²], the deceleration beyond 2.5 m/s²,
+  sampled at the decision instant over the vehicles on the incoming lanes;
+- ``co2`` = −CO2 emitted on the incoming lanes during the interval [g] (SUMO's HBEFA model).
+
+Default combination :func:`weighted_reward` with :data:`DEFAULT_WEIGHTS`:
+``r = scale · (1·waiting + 1·braking + 0.1·co2)`` — a waiting vehicle-second costs as much as
+10 g of CO2 (a car idles at roughly 1 g/s), so waiting dominates. ``scale`` defaults to 1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from forl_ma.envs.tsc.measurements import SignalMeasurement
+
+HARD_BRAKE_MS2 = 2.5  #: deceleration above which braking is penalised [m/s²]
+DEFAULT_WEIGHTS: dict[str, float] = {"waiting": 1.0, "braking": 1.0, "co2": 0.1}
+
+
+def reward_terms(m: SignalMeasurement, hard_brake_ms2: float = HARD_BRAKE_MS2) -> dict[str, float]:
+    """The three non-positive terms (module docstring) for one signal's measurement."""
+    excess = 0.0
+    for a in m.accelerations:
+        if a.size:
+            excess += float(np.clip(-a - hard_brake_ms2, 0.0, None).sum())
+    return {
+        "waiting": -float(m.waiting_veh_s.sum()),
+        "braking": -excess,
+        "co2": -float(m.co2_mg.sum()) / 1000.0,
+    }
+
+
+def weighted_reward(terms: Mapping[str, float], weights: Mapping[str, float] = DEFAULT_WEIGHTS,
+                    scale: float = 1.0) -> float:
+    """``scale · Σ_k weights[k] · terms[k]`` (terms missing from ``weights`` count 0)."""
+    return float(scale * sum(w * terms.get(k, 0.0) for k, w in weights.items()))

@@ -1,0 +1,174 @@
+"""The SUMO process: start, step one second at a time, close; libsumo or TraCI backend.
+
+``Simulation.conn`` is the backend API object: the ``libsumo`` module itself, or a
+``traci.connection.Connection``. Both expose the same domains (``conn.vehicle``,
+``conn.lane``, ``conn.trafficlight``, ``conn.simulation`` ...), so code written against
+``conn`` (the env, the GLOSA fleet) runs on either backend.
+
+libsumo embeds SUMO in this process and holds **one simulation per process**: a second
+``Simulation(backend="libsumo")`` started while one is running raises
+:class:`SimulationError` (use ``backend="traci"``, or one worker process per env). With
+``backend="traci"`` SUMO is a child process; :meth:`Simulation.close` terminates it (and
+kills it if it does not exit), also after a crash.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import shutil
+import subprocess
+import weakref
+from collections.abc import Sequence
+from typing import Any
+
+BACKENDS = ("libsumo", "traci")
+
+_LIBSUMO_OWNER: weakref.ref | None = None  # the running libsumo Simulation of this process
+_LABELS = itertools.count()
+
+
+class SimulationError(RuntimeError):
+    """SUMO could not start, or died / raised during a step. The message names the cause."""
+
+
+def sumo_binary(gui: bool = False) -> str:
+    """Path of ``sumo`` (or ``sumo-gui``) from ``$SUMO_HOME`` or the ``eclipse-sumo`` package."""
+    name = "sumo-gui" if gui else "sumo"
+    home = os.environ.get("SUMO_HOME")
+    if not home:
+        try:
+            from sumo import SUMO_HOME as home  # eclipse-sumo wheel
+        except ImportError:  # pragma: no cover - depends on install
+            home = None
+    if home and os.path.exists(os.path.join(home, "bin", name)):
+        return os.path.join(home, "bin", name)
+    found = shutil.which(name)
+    if found is None:
+        raise SimulationError(f"cannot find the {name!r} binary: install eclipse-sumo or set SUMO_HOME")
+    return found
+
+
+class Simulation:
+    """One running SUMO simulation (a thin wrapper; knows nothing of signals or RL).
+
+    Parameters
+    ----------
+    args:
+        SUMO command-line options without the binary (e.g. ``["-n", net, "-r", rou]``).
+    backend:
+        ``"libsumo"`` (fast, in-process, one per process) or ``"traci"`` (child process).
+    gui:
+        Start ``sumo-gui`` (traci backend only).
+    """
+
+    def __init__(self, args: Sequence[str], backend: str = "libsumo", gui: bool = False) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if gui and backend != "traci":
+            raise ValueError('render_mode="human" (sumo-gui) needs backend="traci"')
+        self.backend = backend
+        self.conn: Any = None
+        self.time = 0.0  #: simulated seconds since start
+        self._process: subprocess.Popen | None = None
+        self._label: str | None = None
+        cmd = [sumo_binary(gui), *map(str, args)]
+        if backend == "libsumo":
+            self._start_libsumo(cmd)
+        else:
+            self._start_traci(cmd)
+        self.time = float(self.conn.simulation.getTime())
+
+    # ---------------------------------------------------------------- start
+    def _start_libsumo(self, cmd: list[str]) -> None:
+        global _LIBSUMO_OWNER
+        import libsumo
+
+        owner = _LIBSUMO_OWNER() if _LIBSUMO_OWNER is not None else None
+        if owner is not None and owner.conn is not None:
+            raise SimulationError(
+                "libsumo runs one simulation per process and one is already running here; "
+                'close the other env first, use backend="traci", or run one env per worker process'
+            )
+        try:
+            libsumo.start(cmd)
+        except Exception as exc:  # libsumo raises TraCIException / FatalTraCIError
+            try:
+                libsumo.close()
+            except Exception:
+                pass
+            raise SimulationError(f"SUMO failed to start ({' '.join(cmd[1:])}): {exc}") from exc
+        self.conn = libsumo
+        _LIBSUMO_OWNER = weakref.ref(self)
+
+    def _start_traci(self, cmd: list[str]) -> None:
+        import traci
+
+        self._label = f"forl_ma_{os.getpid()}_{next(_LABELS)}"
+        try:
+            traci.start(cmd, label=self._label, stdout=subprocess.DEVNULL, numRetries=100)
+        except Exception as exc:
+            self._label = None
+            raise SimulationError(f"SUMO failed to start ({' '.join(cmd[1:])}): {exc}") from exc
+        self.conn = traci.getConnection(self._label)
+        self._process = getattr(self.conn, "_process", None)
+
+    # ---------------------------------------------------------------- run
+    @property
+    def running(self) -> bool:
+        """Whether the simulation is open."""
+        return self.conn is not None
+
+    @property
+    def pid(self) -> int | None:
+        """Process id of the SUMO child (traci backend), else ``None``."""
+        return self._process.pid if self._process is not None else None
+
+    def step(self) -> None:
+        """Advance exactly one simulated second. Raises :class:`SimulationError` if SUMO dies."""
+        if self.conn is None:
+            raise SimulationError("the simulation is closed; call reset() on the env")
+        target = self.time + 1.0
+        try:
+            self.conn.simulationStep(target)
+        except Exception as exc:
+            self.close()
+            raise SimulationError(f"SUMO died or raised at t={target:g} s: {exc}") from exc
+        self.time = target
+
+    def close(self) -> None:
+        """Close SUMO (idempotent). With traci the child process is terminated/killed."""
+        global _LIBSUMO_OWNER
+        conn, self.conn = self.conn, None
+        if conn is None:
+            return
+        if self.backend == "libsumo":
+            try:
+                conn.close()
+            except Exception:
+                pass
+            if _LIBSUMO_OWNER is not None and _LIBSUMO_OWNER() is self:
+                _LIBSUMO_OWNER = None
+            return
+        try:
+            conn.close(wait=False)
+        except Exception:
+            try:  # connection already broken: forget it in traci's registry
+                import traci.main
+
+                traci.main._connections.pop(self._label, None)
+            except Exception:
+                pass
+        proc, self._process = self._process, None
+        if proc is not None:
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=5)
+
+    def __del__(self) -> None:  # last resort against orphan SUMO children
+        try:
+            self.close()
+        except Exception:
+            pass
