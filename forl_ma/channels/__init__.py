@@ -14,7 +14,9 @@ Units and shapes:
   :class:`ConfidenceFilter` (threshold τ on the per-step probability);
 - SPaT (:mod:`~forl_ma.channels.spat`): :class:`SpatTimeline.links` ``(n_links, T)`` int8 and
   per-lane / per-link timelines ``(T,)`` int8, second 0 = the current second, 1 green /
-  0 red (yellow counts as red), T = the seconds the delivered information covers.
+  0 red (yellow counts as red), T = the seconds the delivered information covers;
+  :class:`SignalView` keeps one receiver's newest forecast of one light and serves its
+  timelines per simulation second.
 """
 
 from forl_ma.channels.channel import Channel, UnknownParticipantError
@@ -37,6 +39,7 @@ from forl_ma.channels.spat import (
     time_to_change,
     transition_state,
 )
+from forl_ma.channels.view import SignalView
 
 __all__ = [
     "Forecast",
@@ -56,4 +59,5 @@ __all__ = [
     "forecast_timeline",
     "program_timeline",
     "time_to_change",
+    "SignalView",
 ]
