@@ -167,6 +167,9 @@ class WMU:
         if data.policy_obs is None or data.forecasts is None:
             raise ValueError("WMU for a FoRL policy needs recorded policy_obs and forecasts")
         L = int(self.forl["horizon"])
+        if data.forecasts.shape[1] != L:
+            raise ValueError(f"WMU: the FoRL feedback encoding does not match the recorded observations "
+                             f"(announcements have length {data.forecasts.shape[1]}, configured horizon L={L})")
         n = min(len(data), max_rows)
         i = np.arange(1, n)
         i = i[data.episode[i] == data.episode[i - 1]]
