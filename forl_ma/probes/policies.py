@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PolicyOutput", "ProbePolicy", "SB3Policy", "CallablePolicy", "as_probe_policy"]
+__all__ = ["PolicyOutput", "ProbePolicy", "SB3Policy", "CallablePolicy", "ControllerPolicy", "as_probe_policy"]
 
 
 @dataclass
@@ -47,7 +47,9 @@ class ProbePolicy:
     def reset(self, seed: int | None = None) -> None:
         """Called at every episode start (scripted controllers reset their clock here)."""
 
-    def act(self, obs: np.ndarray) -> PolicyOutput:  # pragma: no cover - interface
+    def act(self, obs: np.ndarray, infos: list[dict] | None = None) -> PolicyOutput:  # pragma: no cover
+        """``obs``: (B, d) batch; ``infos``: the env's info dict of each row's agent from the
+        previous reset/step (recording passes them; WMU and Q do not)."""
         raise NotImplementedError
 
 
@@ -72,7 +74,7 @@ class SB3Policy(ProbePolicy):
         self.name = name
         self.policy.set_training_mode(False)
 
-    def act(self, obs: np.ndarray) -> PolicyOutput:
+    def act(self, obs: np.ndarray, infos: list[dict] | None = None) -> PolicyOutput:
         from gymnasium import spaces
         from stable_baselines3.common.distributions import (
             CategoricalDistribution,
@@ -151,7 +153,7 @@ class CallablePolicy(ProbePolicy):
             return np.asarray(f(obs))
         return np.stack([np.asarray(f(o)) for o in obs])
 
-    def act(self, obs: np.ndarray) -> PolicyOutput:
+    def act(self, obs: np.ndarray, infos: list[dict] | None = None) -> PolicyOutput:
         obs = np.asarray(obs)
         actions = self._call(self.fn, obs)
         probs = mean = None
@@ -168,6 +170,32 @@ class CallablePolicy(ProbePolicy):
         return PolicyOutput(actions=actions, probs=probs, mean=mean)
 
 
+class ControllerPolicy(ProbePolicy):
+    """A scripted controller with ``act(observation, info) -> int`` and ``reset()`` (the
+    ``forl_ma.envs.tsc.controllers`` interface), one object per agent.
+
+    Such controllers read the env's ``info`` (simulation time, lane counts), not only the
+    observation, so ``markov`` is ``False``: WMU and Q are skipped for them (there is no
+    policy-on-observation callable to query on imagined or perturbed observations).
+    """
+
+    markov = False
+
+    def __init__(self, controller, name: str | None = None):
+        self.controller = controller
+        self.name = name or type(controller).__name__
+
+    def reset(self, seed: int | None = None) -> None:
+        if hasattr(self.controller, "reset"):
+            self.controller.reset()
+
+    def act(self, obs: np.ndarray, infos: list[dict] | None = None) -> PolicyOutput:
+        if infos is None:
+            raise ValueError(f"controller {self.name!r} needs the env's info dicts to act")
+        acts = [int(self.controller.act(o, i)) for o, i in zip(np.asarray(obs), infos)]
+        return PolicyOutput(actions=np.asarray(acts, dtype=np.int64))
+
+
 def as_probe_policy(obj, deterministic: bool = True) -> ProbePolicy:
     """Turn an SB3 model, a :class:`ProbePolicy` or a callable ``obs -> action`` into a
     :class:`ProbePolicy`. Scripted controllers that are not functions of the observation should
@@ -176,6 +204,8 @@ def as_probe_policy(obj, deterministic: bool = True) -> ProbePolicy:
         return obj
     if hasattr(obj, "policy") and hasattr(obj, "predict"):
         return SB3Policy(obj, deterministic=deterministic, name=type(obj).__name__)
+    if hasattr(obj, "act") and hasattr(obj, "signal"):  # forl_ma.envs.tsc controller
+        return ControllerPolicy(obj)
     if callable(obj):
         return CallablePolicy(obj, name=getattr(obj, "__name__", "callable"))
     raise TypeError(f"cannot use {type(obj).__name__} as a policy: need an SB3 model, a ProbePolicy or a callable")

@@ -118,7 +118,7 @@ def record_split(
         while steps < n_steps:
             if need_reset:
                 episode += 1
-                obs, _ = env.reset(seed=int(seed + episode))
+                obs, last_infos = env.reset(seed=int(seed + episode))
                 for p in cache.values():
                     p.reset(seed=int(seed + episode))
                 t = 0
@@ -130,7 +130,7 @@ def record_split(
             outs: dict[str, tuple[PolicyOutput, int]] = {}
             for _, agents in groups.items():
                 batch = np.stack([np.asarray(obs[a], dtype=np.float32).reshape(-1) for a in agents])
-                out = pols[agents[0]].act(batch)
+                out = pols[agents[0]].act(batch, infos=[dict((last_infos or {}).get(a, {})) for a in agents])
                 for j, a in enumerate(agents):
                     outs[a] = (out, j)
             actions = {}
@@ -190,6 +190,7 @@ def record_split(
             t += 1
             bar.update(1)
             obs = next_obs
+            last_infos = infos
             done_all = all(bool(terms.get(a, False)) or bool(truncs.get(a, False)) for a in live)
             if done_all or not env.agents:
                 need_reset = True

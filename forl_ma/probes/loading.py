@@ -1,0 +1,108 @@
+"""Turn what the user names on the command line into (env, policy per agent) for recording.
+
+Accepted targets:
+
+* a run folder with ``config.json`` and ``model.zip`` (``forl-ma train``): loaded with
+  :func:`forl_ma.agents.training.load_run`; the env (with its FoRL wrapper, from the config's
+  ``horizon``/``kappa``/``beta``/``feedback``) is rebuilt with ``EnvFactory.from_config``; one
+  parameter-shared :class:`~forl_ma.probes.policies.SB3Policy` serves every agent;
+* a model ``.zip`` saved by SB3 (``PPO``/``FoRLPPO``): needs ``env_name``; a MultiDiscrete
+  action space (or explicit ``forl`` options) means a FoRL model, whose env is wrapped in
+  ``FoRLWrapper(horizon=len(nvec), **forl)``;
+* ``controller:NAME`` (NAME a key of ``forl_ma.envs.tsc.controllers.CONTROLLERS``, e.g.
+  ``fixed_time``, ``max_pressure``): one scripted controller per signal of ``env_name``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from forl_ma.probes.policies import ControllerPolicy, ProbePolicy, SB3Policy
+
+__all__ = ["ProbeTarget", "load_target"]
+
+
+@dataclass
+class ProbeTarget:
+    """What to record: ``env`` and the policy of each of its agents."""
+
+    label: str
+    env: object
+    policies: dict[str, ProbePolicy]
+    info: dict = field(default_factory=dict)
+
+
+def load_target(
+    target: str,
+    env_name: str | None = None,
+    env_kwargs: dict | None = None,
+    forl: dict | None = None,
+    deterministic: bool = True,
+    label: str | None = None,
+) -> ProbeTarget:
+    """Build a :class:`ProbeTarget` from a run folder, model zip or ``controller:NAME``."""
+    env_kwargs = dict(env_kwargs or {})
+    if target.startswith("controller:"):
+        from forl_ma.envs import make_parallel_env
+        from forl_ma.envs.tsc import controllers as C
+
+        kind = target.split(":", 1)[1]
+        if kind not in C.CONTROLLERS:
+            raise ValueError(f"unknown controller {kind!r}; known: {sorted(C.CONTROLLERS)}")
+        if env_name is None:
+            raise ValueError("a controller target needs --env (e.g. intersection_v0)")
+        if kind == "actuated":
+            probe_env = make_parallel_env(env_name, **env_kwargs)
+            extra = C.ActuatedController.env_kwargs(*probe_env.possible_agents)
+            probe_env.close()
+            env_kwargs = {**env_kwargs, **extra}
+        env = make_parallel_env(env_name, **env_kwargs)
+        ctrls = C.make_controllers(env, kind)
+        pols = {a: ControllerPolicy(c, name=kind) for a, c in ctrls.items()}
+        return ProbeTarget(label or kind, env, pols, {"kind": "controller", "controller": kind, "env": env_name,
+                                                      "env_kwargs": env_kwargs})
+    path = Path(target)
+    if path.is_dir():
+        from forl_ma.agents.training import EnvFactory, load_run
+
+        config, model = load_run(path)
+        overrides = env_kwargs
+        if env_name is not None and env_name != config.env:
+            raise ValueError(f"run {path} was trained on {config.env!r}, not {env_name!r}")
+        env = EnvFactory.from_config(config, **overrides)()
+        pol = SB3Policy(model, deterministic=deterministic, name=path.name)
+        info = {"kind": "run", "path": str(path), "config": config.to_dict()}
+        run_json = path / "run.json"
+        if run_json.exists():
+            try:
+                info["run"] = json.loads(run_json.read_text())
+            except json.JSONDecodeError:
+                pass
+        return ProbeTarget(label or path.name, env, {a: pol for a in env.possible_agents}, info)
+    if path.suffix == ".zip" and path.exists():
+        from gymnasium import spaces
+        from stable_baselines3 import PPO
+
+        from forl_ma.envs import make_parallel_env
+
+        if env_name is None:
+            raise ValueError(f"model file {path} needs --env (a run folder carries its env in config.json)")
+        model = PPO.load(path, device="cpu")
+        env = make_parallel_env(env_name, **env_kwargs)
+        space = model.action_space
+        if isinstance(space, spaces.MultiDiscrete) or forl:
+            from forl_ma.agents import FoRLWrapper
+
+            opts = dict(forl or {})
+            if isinstance(space, spaces.MultiDiscrete):
+                opts.setdefault("horizon", int(len(space.nvec)))
+            if "horizon" not in opts:
+                raise ValueError("a continuous FoRL model zip needs the FoRL horizon (--forl-horizon)")
+            env = FoRLWrapper(env, **opts)
+        pol = SB3Policy(model, deterministic=deterministic, name=path.stem)
+        return ProbeTarget(label or path.stem, env, {a: pol for a in env.possible_agents},
+                           {"kind": "model", "path": str(path), "env": env_name, "forl": forl})
+    raise FileNotFoundError(f"{target!r} is neither a run folder (config.json + model.zip), a model .zip, "
+                            "nor controller:NAME")

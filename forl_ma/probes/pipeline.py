@@ -1,0 +1,56 @@
+"""Record (or reuse) a dataset for one target and run every probe on it."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from forl_ma.probes.dataset import ProbeDataset, load_dataset, save_dataset
+from forl_ma.probes.loading import ProbeTarget
+from forl_ma.probes.recording import record_dataset
+from forl_ma.probes.report import ProbeConfig, probe_dataset
+
+__all__ = ["dataset_for", "probe_target"]
+
+
+def dataset_for(
+    target: ProbeTarget,
+    n_train: int,
+    n_val: int,
+    n_test: int,
+    seed: int = 0,
+    dataset_dir: str | Path | None = None,
+    deterministic: bool = True,
+    progress: bool = True,
+) -> ProbeDataset:
+    """Load ``dataset_dir`` if it holds a finished dataset of the same sizes and seed, else
+    record one (and save it there when ``dataset_dir`` is given)."""
+    if dataset_dir is not None and (Path(dataset_dir) / "manifest.json").exists():
+        ds = load_dataset(dataset_dir)
+        m = ds.meta
+        if m.get("sizes") == {"train": n_train, "val": n_val, "test": n_test} and m.get("seed") == seed:
+            print(f"reusing recorded dataset {dataset_dir}", file=sys.stderr)
+            return ds
+        print(f"dataset in {dataset_dir} has other sizes/seed; recording anew", file=sys.stderr)
+    ds = record_dataset(target.env, target.policies, n_train, n_val, n_test, seed=seed, progress=progress,
+                        deterministic=deterministic, meta={"target": target.label, "target_info": target.info})
+    if dataset_dir is not None:
+        save_dataset(ds, dataset_dir)
+    return ds
+
+
+def probe_target(
+    target: ProbeTarget,
+    config: ProbeConfig,
+    n_train: int = 100_000,
+    n_val: int = 50_000,
+    n_test: int = 50_000,
+    seed: int = 0,
+    dataset_dir: str | Path | None = None,
+    deterministic: bool = True,
+) -> tuple[dict, ProbeDataset]:
+    """Dataset + all probes for ``target``; returns (report, dataset)."""
+    ds = dataset_for(target, n_train, n_val, n_test, seed, dataset_dir, deterministic, config.progress)
+    report = probe_dataset(ds, target.policies, config, label=target.label)
+    report["meta"]["target"] = {"label": target.label, **{k: v for k, v in target.info.items() if k != "run"}}
+    return report, ds
