@@ -47,7 +47,7 @@ def test_transition_state():
         (dict(greens=()), "empty"),
         (dict(greens=("GGrr", "rrG")), "different lengths"),
         (dict(greens=("GGxr",)), "unknown characters"),
-        (dict(greens=("Gr",), yellow=2.0, all_red=2.0, step_length=3.0), "exceeds step_length"),
+        (dict(greens=("Gr",), yellow=1.0, link_lanes=("a", "")), "non-empty strings or None"),
         (dict(greens=("Gr",), yellow=-1.0), "yellow"),
         (dict(greens=("Gr",), yellow=1.0, step_length=0.0), "step_length"),
         (dict(greens=("Gr",), yellow=1.0, link_lanes=("a",)), "link_lanes has 1 entries for 2 links"),
@@ -91,16 +91,34 @@ def test_change_with_yellow_and_all_red():
     assert tl.link(2).tolist() == [0] * 4 + [1] * 8 + [0] * 6
 
 
-def test_link_green_in_both_phases_stays_green_through_yellow_not_all_red():
-    # GGrr -> GrGr: link 0 green in both. yellow [10,12) "Gyrr", all-red [12,13), green [13,15)
+def test_link_green_in_both_phases_stays_green_through_transition():
+    # GGrr -> GrGr: link 0 green in both keeps green through yellow and all-red (as the env's
+    # all_red_state). yellow [10,12) "Gyrr", all-red [12,13) "Grrr", green [13,15) "GrGr"
     prog = SignalProgram(("GGrr", "GrGr"), yellow=2.0, all_red=1.0, step_length=5.0)
+    assert [s[2] for s in forecast_segments(prog, [1], 10.0, 0)] == ["Gyrr", "Grrr", "GrGr"]
     tl = forecast_timeline(Forecast("t", 10.0, 5.0, [1]), prog, now=10.0, previous_action=0)
-    assert tl.link(0).tolist() == [1, 1, 0, 1, 1]
-    assert tl.link(1).tolist() == [0, 0, 0, 0, 0]
-    assert tl.link(2).tolist() == [0, 0, 0, 1, 1]
-    no_all_red = SignalProgram(("GGrr", "GrGr"), yellow=2.0, all_red=0.0, step_length=5.0)
-    tl = forecast_timeline(Forecast("t", 10.0, 5.0, [1]), no_all_red, now=10.0, previous_action=0)
     assert tl.link(0).tolist() == [1] * 5
+    assert tl.link(1).tolist() == [0] * 5
+    assert tl.link(2).tolist() == [0, 0, 0, 1, 1]
+
+
+def test_transition_spanning_decisions():
+    # yellow 3 + all-red 2 > step 3: from t=0 (green 0 before), actions [1, 1, 1]:
+    # yellow [0,3) yyrr, all-red [3,5) rrrr, green 1 [5,9)
+    prog = SignalProgram(("GGrr", "rrGG"), yellow=3.0, all_red=2.0, step_length=3.0)
+    assert forecast_segments(prog, [1, 1, 1], 0.0, 0) == [
+        (0.0, 3.0, "yyrr"), (3.0, 5.0, "rrrr"), (5.0, 9.0, "rrGG")]
+    # an action other than the target during the transition is read as the target (env mask)
+    assert forecast_segments(prog, [1, 0, 1], 0.0, 0) == forecast_segments(prog, [1, 1, 1], 0.0, 0)
+    # the next forecast, at t=3, with the decisions before it (0 at -3, kept; 1 at 0): the
+    # transition still runs -> all-red [3,5), then green [5,9): link 2 = [0, 0, 1, 1, 1, 1]
+    f = Forecast("t", 3.0, 3.0, [1, 1])
+    tl = forecast_timeline(f, prog, now=3.0, previous_action=(0, 1))
+    assert tl.link(2).tolist() == [0, 0, 1, 1, 1, 1]
+    # an int says "no transition running": exact only when yellow + all_red <= step_length
+    assert forecast_timeline(f, prog, now=3.0, previous_action=1).link(2).tolist() == [1] * 6
+    with pytest.raises(ValueError, match="empty sequence"):
+        forecast_timeline(f, prog, now=3.0, previous_action=())
 
 
 def test_timeline_starts_at_now():

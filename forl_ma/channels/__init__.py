@@ -32,6 +32,7 @@ from forl_ma.channels.message import Forecast
 from forl_ma.channels.spat import (
     SignalProgram,
     SpatTimeline,
+    all_red_state,
     forecast_segments,
     forecast_timeline,
     program_timeline,
@@ -55,6 +56,7 @@ __all__ = [
     "SpatTimeline",
     "state_green",
     "transition_state",
+    "all_red_state",
     "forecast_segments",
     "forecast_timeline",
     "program_timeline",

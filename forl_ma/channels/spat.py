@@ -22,14 +22,16 @@ Yellow counts as red (Algorithm 1: 0 = red, 1 = green); ``s`` counts as red beca
 must stop there. ``O``/``o`` count as green: the link is not signal-controlled, so a vehicle
 may pass without stopping. Any other character raises ``ValueError``.
 
-Phase semantics (what the traffic env does, DESIGN.md "The traffic-signal environment"):
-every ``step_length`` seconds the light chooses one of its green phases (the action is the
-index into :attr:`SignalProgram.greens`). If the choice differs from the green in force, the
-step shows, in order, ``yellow`` seconds of the transition state (links green in the old phase
-and not in the new one show ``y``; links green in both keep their old character; all others
-``r``), ``all_red`` seconds of all ``r`` (if > 0), then the new green for the rest of the step.
-A green kept for another step just continues. A forecast of L actions thus covers
-``L * step_length`` seconds.
+Phase semantics (exactly those of :class:`forl_ma.envs.tsc.TrafficSignal`; a test checks the
+two agree): every ``step_length`` seconds the light chooses one of its green phases (the action
+is the index into :attr:`SignalProgram.greens`). A green kept for another step just continues.
+Another green starts a transition: ``yellow`` seconds of the yellow state (links green —
+``G``/``g`` — now and not in the target show ``y``, every other link keeps its character),
+then ``all_red`` seconds of the all-red state (links green in both phases keep their
+character, all others ``r``), then the new green. The transition is signal time: if
+``yellow + all_red > step_length`` it runs on into the next step(s); an action announced
+while a transition runs can only be its target (the env masks anything else) and is read as
+such. A forecast of L actions thus covers ``L * step_length`` seconds.
 
 Timelines: second i covers simulation time ``[now + i, now + i + 1)`` and is 1 only if the
 link is green during the *whole* second. A timeline holds exactly the seconds the delivered
@@ -54,6 +56,7 @@ __all__ = [
     "SpatTimeline",
     "state_green",
     "transition_state",
+    "all_red_state",
     "forecast_segments",
     "forecast_timeline",
     "program_timeline",
@@ -85,16 +88,27 @@ def _green_flags(state: str) -> tuple[int, ...]:
     return tuple(int(c in GREEN_CHARS) for c in state)
 
 
-def transition_state(old: str, new: str) -> str:
-    """The yellow state shown when switching from green state ``old`` to green state ``new``:
-    ``y`` where ``old`` is green and ``new`` is not, ``old``'s character where both are green,
-    ``r`` elsewhere."""
+_SIGNAL_GREEN = frozenset("Gg")  # green for the transition rules (as the traffic env)
+
+
+def _check_pair(old: str, new: str) -> None:
+    _green_flags(old), _green_flags(new)
     if len(old) != len(new):
         raise ValueError(f"states have different lengths: {old!r} ({len(old)}) vs {new!r} ({len(new)})")
-    go, gn = _green_flags(old), _green_flags(new)
-    return "".join(
-        (o if n_g else "y") if o_g else "r" for o, o_g, n_g in zip(old, go, gn)
-    )
+
+
+def transition_state(old: str, new: str) -> str:
+    """The yellow state shown when switching from green state ``old`` to green state ``new``:
+    ``y`` where ``old`` is ``G``/``g`` and ``new`` is not, ``old``'s character elsewhere."""
+    _check_pair(old, new)
+    return "".join("y" if (o in _SIGNAL_GREEN and n not in _SIGNAL_GREEN) else o for o, n in zip(old, new))
+
+
+def all_red_state(old: str, new: str) -> str:
+    """The all-red (clearance) state between green states ``old`` and ``new``: links ``G``/``g``
+    in both keep ``old``'s character, all others ``r``."""
+    _check_pair(old, new)
+    return "".join(o if (o in _SIGNAL_GREEN and n in _SIGNAL_GREEN) else "r" for o, n in zip(old, new))
 
 
 @dataclass(frozen=True)
@@ -106,10 +120,15 @@ class SignalProgram:
             (action k selects ``greens[k]``). All of one length n_links.
         yellow: yellow duration [s] inserted at a phase change, ≥ 0.
         all_red: all-red duration [s] after the yellow, ≥ 0.
-        step_length: decision step [s] (3.0 for our lights); ``yellow + all_red`` must fit in it.
+        step_length: decision step [s] (3.0 for our lights), > 0. ``yellow + all_red`` may
+            exceed it (the transition then spans decisions, as in the env).
         link_lanes: optional incoming lane id of each link index (SUMO
-            ``trafficlight.getControlledLinks(tls)[i][0][0]``), length n_links; needed for
-            per-lane timelines.
+            ``trafficlight.getControlledLinks(tls)[i][0][0]``; the env's
+            ``TrafficSignal.link_lanes``), length n_links, None for an unused index; needed
+            for per-lane timelines.
+
+    For the traffic env: ``SignalProgram(ts.green_phases, ts.yellow_time, ts.all_red_time,
+    ts.delta_t, ts.link_lanes)`` for a ``TrafficSignal`` ``ts``.
     """
 
     greens: tuple[str, ...]
@@ -135,18 +154,8 @@ class SignalProgram:
             object.__setattr__(self, name, value)
         if self.step_length <= 0.0:
             raise ValueError(f"SignalProgram.step_length must be > 0 s, got {self.step_length}")
-        if self.yellow + self.all_red > self.step_length + _EPS:
-            raise ValueError(
-                f"SignalProgram: yellow ({self.yellow} s) + all_red ({self.all_red} s) exceeds "
-                f"step_length ({self.step_length} s); a phase change must fit in one decision step"
-            )
         if self.link_lanes is not None:
-            lanes = tuple(self.link_lanes)
-            if len(lanes) != n:
-                raise ValueError(
-                    f"SignalProgram.link_lanes has {len(lanes)} entries for {n} links"
-                )
-            object.__setattr__(self, "link_lanes", lanes)
+            object.__setattr__(self, "link_lanes", _check_lanes(self.link_lanes, n, "SignalProgram.link_lanes"))
 
     @property
     def n_links(self) -> int:
@@ -157,12 +166,25 @@ class SignalProgram:
         return len(self.greens)
 
 
+def _check_lanes(lanes, n: int, what: str) -> tuple:
+    lanes = tuple(lanes)
+    if len(lanes) != n:
+        raise ValueError(f"{what} has {len(lanes)} entries for {n} links")
+    for lane in lanes:
+        if lane is not None and (not isinstance(lane, str) or not lane):
+            raise ValueError(f"{what}: lane ids must be non-empty strings or None, got {lane!r}")
+    return lanes
+
+
 # A segment is (start [s], end [s], state string); segments are contiguous and sorted.
 Segment = tuple[float, float, str]
 
 
 def forecast_segments(
-    program: SignalProgram, actions: Sequence[int], start: float, previous_action: int | None
+    program: SignalProgram,
+    actions: Sequence[int],
+    start: float,
+    previous_action: int | Sequence[int] | None,
 ) -> list[Segment]:
     """Signal states over the steps of a phase-action sequence (see module docstring).
 
@@ -170,42 +192,65 @@ def forecast_segments(
         program: the light's :class:`SignalProgram`.
         actions: green-phase indices, one per decision step, the first starting at ``start``.
         start: simulation time [s] of the first decision.
-        previous_action: the green in force just before ``start``, or None if unknown. Unknown
-            is read as the worst case: during the first ``yellow + all_red`` seconds every link
-            is red (it may be in a transition the receiver cannot see).
+        previous_action: what was in force before ``start``:
+
+            - an int: the green shown (or targeted) before ``start``, no transition running at
+              ``start`` — exact whenever ``yellow + all_red <= step_length``;
+            - a sequence of past decisions, oldest first, the last one taken at
+              ``start - step_length``: the light is replayed from the oldest (taken as kept)
+              so a transition still running at ``start`` is reproduced; exact when it holds at
+              least ``ceil((yellow + all_red) / step_length)`` entries;
+            - None (unknown): the worst case — every link red for the first
+              ``yellow + all_red`` seconds (the light may be in a transition the receiver
+              cannot see), then the green of ``actions[0]``.
 
     Returns:
-        ``[(start [s], end [s], state), ...]``, contiguous, neighbours with equal states merged.
+        ``[(start [s], end [s], state), ...]`` from ``start`` to ``start + L * step_length``,
+        contiguous, neighbours with equal states merged.
     """
     n = program.n_phases
     acts = [int(a) for a in actions]
-    for a in acts + ([] if previous_action is None else [int(previous_action)]):
+    if previous_action is None:
+        history: list[int] = []
+    elif isinstance(previous_action, (int, np.integer)):
+        history = [int(previous_action)]
+    else:
+        history = [int(a) for a in previous_action]
+        if not history:
+            raise ValueError("previous_action: an empty sequence; pass None for unknown")
+    for a in acts + history:
         if not 0 <= a < n:
             raise ValueError(f"phase action {a} out of range: the program has {n} green phases")
     step, yl, ar = program.step_length, program.yellow, program.all_red
-    all_red_state = "r" * program.n_links
+    if history:
+        green, pending = history[0], []
+        replay = history[1:] + acts
+        t0 = start - len(history[1:]) * step
+    else:
+        if not acts:
+            return []
+        green = acts[0]
+        pending = [["r" * program.n_links, yl + ar]] if yl + ar > 0.0 else []
+        replay, t0 = acts, start
     segs: list[Segment] = []
-    prev = previous_action
-    for k, a in enumerate(acts):
-        t0 = start + k * step
-        t_end = t0 + step
-        green = program.greens[a]
-        if prev is not None and prev == a:
-            segs.append((t0, t_end, green))
-        else:
-            t = t0
-            if prev is None:
-                parts = [(yl + ar, all_red_state)]
-            else:
-                parts = [(yl, transition_state(program.greens[prev], green)), (ar, all_red_state)]
-            for dur, state in parts:
-                if dur > 0.0:
-                    segs.append((t, t + dur, state))
-                    t += dur
-            if t_end - t > _EPS:
-                segs.append((t, t_end, green))
-        prev = a
-    return _merge(segs)
+    for k, a in enumerate(replay):
+        t, t_end = t0 + k * step, t0 + (k + 1) * step
+        if a != green and not pending:
+            old, new = program.greens[green], program.greens[a]
+            pending = [[st, d] for st, d in ((transition_state(old, new), yl), (all_red_state(old, new), ar)) if d > 0.0]
+            green = a
+        while pending and t_end - t > _EPS:
+            dur = min(pending[0][1], t_end - t)
+            segs.append((t, t + dur, pending[0][0]))
+            t += dur
+            pending[0][1] -= dur
+            if pending[0][1] <= _EPS:
+                pending.pop(0)
+        if t_end - t > _EPS:
+            segs.append((t, t_end, program.greens[green]))
+    # cut the replayed history off at ``start``
+    out = [(max(a, start), b, st) for a, b, st in segs if b > start + _EPS]
+    return _merge(out)
 
 
 def _merge(segs: list[Segment]) -> list[Segment]:
@@ -249,7 +294,7 @@ class SpatTimeline:
         start: simulation time [s] of second 0 (the receiver's ``now``).
         links: read-only int8 array of shape ``(n_links, T)``; ``links[i, s]`` is 1 when link
             index i is green during all of ``[start + s, start + s + 1)``. T = covered seconds.
-        link_lanes: incoming lane id per link index (from the program) or None.
+        link_lanes: incoming lane id per link index (None for an unused index), or None.
     """
 
     start: float
@@ -280,9 +325,12 @@ class SpatTimeline:
         """
         if self.link_lanes is None:
             raise ValueError("this timeline has no link → lane mapping (give SignalProgram.link_lanes)")
+        if not isinstance(lane, str):
+            raise ValueError(f"lane must be a lane id string, got {lane!r}")
         idx = [i for i, l in enumerate(self.link_lanes) if l == lane]
         if not idx:
-            raise ValueError(f"lane {lane!r} is not controlled by this light; lanes: {sorted(set(self.link_lanes))}")
+            known = sorted({l for l in self.link_lanes if l is not None})
+            raise ValueError(f"lane {lane!r} is not controlled by this light; lanes: {known}")
         rows = self.links[idx]
         if rule == "all":
             out = rows.min(axis=0)
@@ -296,7 +344,7 @@ class SpatTimeline:
         """``{lane: (T,) int8}`` for every controlled incoming lane."""
         if self.link_lanes is None:
             raise ValueError("this timeline has no link → lane mapping (give SignalProgram.link_lanes)")
-        return {lane: self.lane(lane, rule) for lane in dict.fromkeys(self.link_lanes)}
+        return {lane: self.lane(lane, rule) for lane in dict.fromkeys(self.link_lanes) if lane is not None}
 
 
 def forecast_timeline(
@@ -314,8 +362,9 @@ def forecast_timeline(
         program: the light's :class:`SignalProgram`.
         now: the receiver's simulation time [s], ≥ ``forecast.time``.
         previous_action: the green in force before ``forecast.time`` (e.g. ``actions[0]`` of
-            the previous delivered forecast, or the state the vehicle sees), None if unknown
-            (worst case, see :func:`forecast_segments`).
+            the previous delivered forecast, or the env's ``info["green_phase"]``), a
+            sequence of past decisions, or None if unknown (worst case); see
+            :func:`forecast_segments`. :class:`~forl_ma.channels.view.SignalView` tracks it.
 
     Returns:
         :class:`SpatTimeline` with T = ``floor(forecast.end_time - now)`` seconds (0 for a stale
@@ -381,9 +430,7 @@ def program_timeline(
     if not (math.isfinite(now) and math.isfinite(offset)):
         raise ValueError(f"program_timeline: now and offset must be finite, got {now}, {offset}")
     if link_lanes is not None:
-        link_lanes = tuple(link_lanes)
-        if len(link_lanes) != n:
-            raise ValueError(f"program_timeline: link_lanes has {len(link_lanes)} entries for {n} links")
+        link_lanes = _check_lanes(link_lanes, n, "program_timeline: link_lanes")
     if cyclic:
         t = offset + math.floor((now - offset) / total + _EPS) * total
         horizon_end = now + seconds

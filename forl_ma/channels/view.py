@@ -9,6 +9,8 @@ vehicles on one light cost one conversion per second.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from forl_ma.channels.message import Forecast
@@ -38,17 +40,28 @@ class SignalView:
     def reset(self) -> None:
         """Forget everything (episode start)."""
         self.message: Forecast | None = None
-        self.previous_action: int | None = None
+        #: What was in force before ``message.time``: an int, a tuple of past decisions (oldest
+        #: first), or None (unknown) — the ``previous_action`` of :func:`forecast_timeline`.
+        self.previous_action: int | tuple[int, ...] | None = None
+        self._recent: list[Forecast] = []  # newest last
         self._cache: tuple[float, SpatTimeline] | None = None
+
+    @property
+    def _depth(self) -> int:
+        """Past decisions needed to reproduce a transition still running at a decision."""
+        p = self.program
+        return max(1, math.ceil((p.yellow + p.all_red) / p.step_length - 1e-9))
 
     def update(self, message: Forecast | None, previous_action: int | None = None) -> bool:
         """Take the newest delivered message (None: nothing new). Returns True if it replaced
         the current one.
 
-        A message older than (or as old as) the current one is ignored. The green in force
-        before the new message's ``time`` is ``previous_action`` when given (e.g. the state
-        the vehicle sees), else what the previous message announced for that moment, else
-        unknown (None: the worst case of :func:`~forl_ma.channels.spat.forecast_segments`).
+        A message older than (or as old as) the current one is ignored. What was in force
+        before the new message's ``time`` is ``previous_action`` when given (e.g. the env's
+        ``info["green_phase"]``, or the state the vehicle sees), else the decisions the recent
+        messages announced for the preceding steps (executed actions where they were
+        delivered, forecasts where one was lost), else unknown (None: the worst case of
+        :func:`~forl_ma.channels.spat.forecast_segments`).
         """
         if message is None or message is self.message:
             return False
@@ -56,13 +69,34 @@ class SignalView:
             raise TypeError(f"SignalView.update expects a Forecast or None, got {type(message).__name__}")
         if self.message is not None and message.time <= self.message.time:
             return False
-        if previous_action is None and self.message is not None:
-            before = message.time - 1e-6 * self.program.step_length
-            previous_action = self.message.action_at(before)
-        self.previous_action = None if previous_action is None else int(previous_action)
+        if previous_action is not None:
+            self.previous_action = int(previous_action)
+        else:
+            self.previous_action = self._history_before(message.time)
         self.message = message
+        self._recent = (self._recent + [message])[-(self._depth + 1):]
         self._cache = None
         return True
+
+    def _history_before(self, t: float) -> int | tuple[int, ...] | None:
+        step = self.program.step_length
+        past: list[int | None] = []
+        for k in range(self._depth, 0, -1):  # oldest first
+            tk = t - k * step + 1e-6 * step  # inside the step that started at t - k*step
+            a = None
+            for m in reversed(self._recent):  # newest message covering tk wins
+                a = m.action_at(tk)
+                if a is not None:
+                    break
+            past.append(a)
+        known: list[int] = []
+        for a in reversed(past):  # the longest known run ending right before t
+            if a is None:
+                break
+            known.insert(0, int(a))
+        if not known:
+            return None
+        return known[0] if len(known) == 1 else tuple(known)
 
     def timeline(self, now: float) -> SpatTimeline:
         """Timelines of every link from ``now`` on (T = 0 when nothing usable was delivered)."""
