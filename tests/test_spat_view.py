@@ -96,3 +96,29 @@ def test_end_to_end_channel_view_advisory():
     # (14 s). At 10 m/s, 15 m: t_arr = 1 (green); tau_min = (sqrt(100 + 60) - 10) / 2 = 1.32,
     # floor 1 = t_arr -> no earlier second -> keep 10 m/s
     assert advisory(10.0, 15.0, view.timeline(31.0).link(0), **KW) == 10.0
+
+
+def test_history_reproduces_a_transition_spanning_decisions():
+    # yellow 3 + all-red 2 > step 3: the view passes the last ceil(5/3) = 2 decisions
+    prog = SignalProgram(("GGrr", "rrGG"), yellow=3.0, all_red=2.0, step_length=3.0)
+    view = SignalView(prog)
+    view.update(fc(0.0, [0]))
+    view.update(fc(3.0, [1, 1]))  # 0 -> 1 at t=3: yellow [3,6), all-red [6,8), green [8, ...)
+    view.update(fc(6.0, [1, 1]))
+    assert view.previous_action == (0, 1)
+    assert view.timeline(6.0).link(2).tolist() == [0, 0, 1, 1, 1, 1]
+
+
+def test_history_with_a_lost_message_is_unknown():
+    prog = SignalProgram(("GGrr", "rrGG"), yellow=3.0, all_red=2.0, step_length=3.0)
+    view = SignalView(prog)
+    view.update(fc(0.0, [0]))
+    view.update(fc(6.0, [1, 1]))  # the message of t=3 was lost: the decision at 3 is unknown
+    assert view.previous_action is None
+    # worst case: red for yellow + all-red = 5 s, then green
+    assert view.timeline(6.0).link(2).tolist() == [0] * 5 + [1]
+    # a forecast covering the gap stands in for the lost executed action
+    view.reset()
+    view.update(fc(0.0, [0, 1]))
+    view.update(fc(6.0, [1, 1]))
+    assert view.previous_action == (0, 1)
