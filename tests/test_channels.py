@@ -463,3 +463,38 @@ def test_reset_clears_messages_keeps_subscriptions():
         ch.latest("r", "tls1", 0.0)  # the sender filter survived
     ch.reset(clear_subscriptions=True)
     assert ch.receivers == ()
+
+
+class TestCustomStage:
+    def test_a_custom_stage_composes(self):
+        from forl_ma.channels import DeliveryStage
+
+        class OnlyTo(DeliveryStage):  # e.g. range-limited V2I: only "near" receivers hear it
+            def apply(self, message, receiver, arrival):
+                return (message, arrival + 0.2) if receiver == "near" else None
+
+        ch = Channel([OnlyTo(), Latency(0.3)])
+        ch.subscribe("near")
+        ch.subscribe("far")
+        assert ch.publish(fc(time=30.0)) == 1
+        assert ch.latest("near", "tls0", 30.4) is None
+        assert ch.latest("near", "tls0", 30.5).time == 30.0  # 30 + 0.2 + 0.3
+        assert ch.latest("far", "tls0", 40.0) is None
+
+    def test_a_stage_cannot_deliver_early_or_return_garbage(self):
+        from forl_ma.channels import DeliveryStage
+
+        class Early(DeliveryStage):
+            def apply(self, message, receiver, arrival):
+                return message, arrival - 1.0
+
+        class Garbage(DeliveryStage):
+            def apply(self, message, receiver, arrival):
+                return "oops"
+
+        for stage, err, match in ((Early(), ValueError, "before the message's time"),
+                                  (Garbage(), TypeError, "must return")):
+            ch = Channel(stage)
+            ch.subscribe("r")
+            with pytest.raises(err, match=match):
+                ch.publish(fc())

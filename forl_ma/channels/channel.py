@@ -166,7 +166,7 @@ class Channel:
                 out = stage.apply(copy, receiver, arrival)
                 if out is None:
                     break
-                copy, arrival = out
+                copy, arrival = self._check_stage_output(stage, message, out)
             else:
                 heapq.heappush(inbox.in_flight, (arrival, self._seq, copy))
                 self._seq += 1
@@ -174,6 +174,21 @@ class Channel:
             # Time is at least self._clock now: whatever arrives by then is settled.
             inbox.advance(self._clock)
         return queued
+
+    @staticmethod
+    def _check_stage_output(stage, message: Forecast, out) -> tuple[Forecast, float]:
+        try:
+            copy, arrival = out
+            arrival = float(arrival)
+        except (TypeError, ValueError):
+            raise TypeError(f"delivery stage {stage!r} must return (Forecast, arrival) or None, got {out!r}") from None
+        if not isinstance(copy, Forecast) or copy.sender != message.sender:
+            raise TypeError(f"delivery stage {stage!r} returned {copy!r}, not a Forecast from {message.sender!r}")
+        if not math.isfinite(arrival) or arrival < message.time - _EPS:
+            raise ValueError(
+                f"delivery stage {stage!r} gave arrival {arrival} before the message's time {message.time}"
+            )
+        return copy, arrival
 
     def _advance(self, receiver: str, now: float) -> _Inbox:
         inbox = self._inbox(receiver)

@@ -16,6 +16,9 @@ or ``None`` to drop the copy. Stages:
   probability is below ``tau`` (paper section 4 / A.2.1: thresholding forecast likelihoods).
 
 Compose them: ``Channel([Latency(1.0), Loss(0.1, seed=0), HorizonCap(5), ConfidenceFilter(0.6)])``.
+Order matters only where stages interact (a ``Loss`` after a stage that drops copies draws
+fewer numbers). A custom stage subclasses :class:`DeliveryStage`; the channel checks that it
+returns a Forecast from the same sender and never an arrival before ``message.time``.
 """
 
 from __future__ import annotations
