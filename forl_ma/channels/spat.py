@@ -135,7 +135,7 @@ class SignalProgram:
     yellow: float
     all_red: float = 0.0
     step_length: float = 3.0
-    link_lanes: tuple[str, ...] | None = None
+    link_lanes: tuple[str | None, ...] | None = None
 
     def __post_init__(self) -> None:
         greens = (self.greens,) if isinstance(self.greens, str) else tuple(self.greens)
@@ -352,7 +352,7 @@ def forecast_timeline(
     program: SignalProgram,
     *,
     now: float,
-    previous_action: int | None,
+    previous_action: int | Sequence[int] | None,
 ) -> SpatTimeline:
     """Timeline of what a delivered phase forecast says from ``now`` on.
 
@@ -394,7 +394,7 @@ def program_timeline(
     seconds: int,
     offset: float = 0.0,
     cyclic: bool = True,
-    link_lanes: Sequence[str] | None = None,
+    link_lanes: Sequence[str | None] | None = None,
 ) -> SpatTimeline:
     """Timeline of a published static program (fixed-time light, or an actuated light's known
     remaining plan).
