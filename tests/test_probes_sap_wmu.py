@@ -136,3 +136,44 @@ def test_wmu_for_forl_policy_builds_feedback_from_imagined_forecasts():
     broken = WMU(SPEC4, (2,), cfg=SMALL, forl={"horizon": 4, "feedback": True})
     with pytest.raises(ValueError, match="feedback encoding does not match"):
         broken.check_feedback(te)
+
+
+def _linear_system(N, seed, T=40):
+    """s_{t+1} = R s_t + 0.5 a_t (R a rotation), a_t = K s_t (continuous, markov policy)."""
+    rng = np.random.default_rng(seed)
+    th = 0.3
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    K = np.array([[0.2, -0.1]])
+    obs, act = [], []
+    for e in range(N // T):
+        s = rng.standard_normal(2)
+        for _ in range(T):
+            a = K @ s
+            obs.append(s.copy())
+            act.append(a)
+            s = R @ s + 0.5 * np.array([a[0], 0.0])
+    n = len(obs)
+    return AgentTrajectories(obs=np.asarray(obs, np.float32), actions=np.asarray(act, np.float32),
+                             episode=np.arange(n) // T, t=np.arange(n) % T), K
+
+
+def test_continuous_actions_sap_and_wmu_err_seq():
+    tr, K = _linear_system(1600, 0)
+    va, _ = _linear_system(400, 1)
+    te, _ = _linear_system(400, 2)
+    spec = ActionSpec("continuous", dim=1, low=(-5.0,), high=(5.0,))
+    from forl_ma.probes.policies import CallablePolicy
+    from forl_ma.probes.metrics import err_seq, future_windows, valid_starts
+
+    pol = CallablePolicy(lambda o: o @ K.T, probs_fn=lambda o: o @ K.T, batched=True, continuous=True)
+    st = valid_starts(te.episode, 3)
+    const = err_seq(np.zeros((len(st), 3, 1)), future_windows(te.actions, st, 3))  # predict 0 always
+    sap = SAP(spec, (1, 3), cfg=SMALL)
+    sap.fit(tr, va)
+    res = sap.evaluate(te)
+    assert res[3] < 0.35 * const, (res, const)
+    wmu = WMU(spec, (1, 3), cfg=SMALL)
+    wmu.fit(tr, va)
+    res_w = wmu.evaluate(te, pol)
+    assert res_w[1] < 1e-5  # A_t is the policy on the real S_t
+    assert res_w[3] < 0.35 * const, (res_w, const)
