@@ -3,7 +3,8 @@
 Per simulated second (the hot path) only *lane-level* subscriptions are read — one
 ``lane.getAllSubscriptionResults()`` call returns, for every incoming lane of every
 signal, the number of halting vehicles (speed < 0.1 m/s) and the lane's CO2 emission
-[mg/s] — plus one ``simulation`` subscription (departed / arrived / teleporting counts).
+[mg/s]. Network counts (inserted, running, teleports) come from SUMO's cumulative
+``stats.*`` parameters at decisions.
 Per-vehicle values (distance to the stop line, acceleration) are read only at the decision
 instants, for vehicles on the incoming lanes. No per-vehicle call happens per second.
 """
@@ -17,8 +18,10 @@ from traci import constants as tc
 
 _HALT = tc.LAST_STEP_VEHICLE_HALTING_NUMBER
 _CO2 = tc.VAR_CO2EMISSION
-_SIM_VARS = (tc.VAR_DEPARTED_VEHICLES_NUMBER, tc.VAR_ARRIVED_VEHICLES_NUMBER,
-             tc.VAR_TELEPORT_STARTING_VEHICLES_NUMBER)
+#: ``"all"``: CO2 of every lane of the network (incl. junction-internal) each second, so the
+#: network total is known; ``"incoming"``: only the controlled incoming lanes (reward term);
+#: ``"none"``: no CO2 read (the ``co2`` reward term is then 0).
+CO2_MODES = ("all", "incoming", "none")
 
 
 @dataclass
@@ -30,8 +33,9 @@ class SignalMeasurement:
     """
 
     now: float  #: simulated time of the decision [s]
-    distances: list[np.ndarray]  #: per incoming lane: distance of each vehicle's front to the stop line [m]
-    accelerations: list[np.ndarray]  #: per incoming lane: each vehicle's acceleration [m/s²]
+    vehicle_lane: np.ndarray  #: (n_veh,) int: incoming-lane index of each vehicle on the incoming lanes
+    vehicle_distance: np.ndarray  #: (n_veh,) distance of each vehicle's front to the stop line [m]
+    vehicle_accel: np.ndarray  #: (n_veh,) each vehicle's acceleration in the last second [m/s²]
     halting: np.ndarray  #: (n_in,) vehicles with speed < 0.1 m/s now
     vehicles: np.ndarray  #: (n_in,) vehicles on each incoming lane now
     outgoing_vehicles: np.ndarray  #: (n_out,) vehicles on each outgoing lane now
@@ -44,18 +48,22 @@ class SignalMeasurement:
 class NetworkCounters:
     """Running network-wide counts since the episode start."""
 
-    departed: int = 0
-    arrived: int = 0
-    teleports: int = 0
+    departed: int = 0  #: vehicles inserted so far
+    arrived: int = 0  #: inserted and no longer running
+    teleports: int = 0  #: SUMO teleports so far
     waiting_veh_s: float = 0.0  #: Σ halting vehicles on all controlled incoming lanes [veh·s]
     co2_mg: float = 0.0  #: CO2 on all controlled incoming lanes [mg]
+    network_co2_mg: float = 0.0  #: CO2 on every lane of the network [mg] (``co2="all"`` only)
     extra: dict = field(default_factory=dict)
 
 
 class LaneSampler:
     """Subscribes to the lanes of ``signals`` and accumulates per-second lane data."""
 
-    def __init__(self, signals) -> None:
+    def __init__(self, signals, co2: str = "all") -> None:
+        if co2 not in CO2_MODES:
+            raise ValueError(f"co2 must be one of {CO2_MODES}, got {co2!r}")
+        self.co2 = co2
         self.signals = list(signals)
         lanes: list[str] = []
         for s in self.signals:
@@ -63,10 +71,12 @@ class LaneSampler:
         self.lanes = list(dict.fromkeys(lanes))
         self._index = {ln: i for i, ln in enumerate(self.lanes)}
         self._sig_idx = [np.array([self._index[ln] for ln in s.incoming_lanes]) for s in self.signals]
+        self._lengths = [np.array([s.lane_lengths[ln] for ln in s.incoming_lanes]) for s in self.signals]
         n = len(self.lanes)
-        self._halt_now = np.zeros(n)
-        self._wait = np.zeros(n)
-        self._co2 = np.zeros(n)
+        # plain lists: per-second work on tiny arrays is faster in Python than in numpy
+        self._halt_now = [0.0] * n
+        self._wait = [0.0] * n
+        self._co2 = [0.0] * n
         self._seconds = 0
         self.counters = NetworkCounters()
         self.conn = None
@@ -74,65 +84,84 @@ class LaneSampler:
     def bind(self, conn) -> None:
         """Subscribe on a freshly started simulation and zero all accumulators."""
         self.conn = conn
+        own = (_HALT,) if self.co2 == "none" else (_HALT, _CO2)
         for ln in self.lanes:
-            conn.lane.subscribe(ln, (_HALT, _CO2))
-        conn.simulation.subscribe(_SIM_VARS)
-        self._halt_now[:] = 0
-        self._wait[:] = 0
-        self._co2[:] = 0
+            conn.lane.subscribe(ln, own)
+        if self.co2 == "all":
+            mine = set(self.lanes)
+            for ln in conn.lane.getIDList():
+                if ln not in mine:
+                    conn.lane.subscribe(ln, (_CO2,))
+        n = len(self.lanes)
+        self._halt_now, self._wait, self._co2 = [0.0] * n, [0.0] * n, [0.0] * n
         self._seconds = 0
         self.counters = NetworkCounters()
 
     def sample(self) -> None:
         """Read this second's subscriptions (call once after every simulated second)."""
         res = self.conn.lane.getAllSubscriptionResults()
-        halt, idx = self._halt_now, self._index
-        co2 = 0.0
-        for ln, vals in res.items():
-            i = idx.get(ln)
-            if i is None:
-                continue
-            h = vals[_HALT]
-            e = vals[_CO2]
-            halt[i] = h
-            co2 += e
-            self._co2[i] += e
-        self._wait += halt
+        halt, wait, co2, idx = self._halt_now, self._wait, self._co2, self._index
+        total_h = total_e = other_e = 0.0
+        if self.co2 == "none":
+            for ln, vals in res.items():
+                i = idx.get(ln)
+                if i is not None:
+                    h = vals[_HALT]
+                    halt[i] = h
+                    wait[i] += h
+                    total_h += h
+        else:
+            for ln, vals in res.items():
+                i = idx.get(ln)
+                if i is None:
+                    other_e += vals[_CO2]
+                    continue
+                h = vals[_HALT]
+                e = vals[_CO2]
+                halt[i] = h
+                wait[i] += h
+                co2[i] += e
+                total_h += h
+                total_e += e
         self._seconds += 1
-        sim = self.conn.simulation.getSubscriptionResults()
         c = self.counters
-        c.departed += sim[_SIM_VARS[0]]
-        c.arrived += sim[_SIM_VARS[1]]
-        c.teleports += sim[_SIM_VARS[2]]
-        c.waiting_veh_s += float(halt.sum())
-        c.co2_mg += co2
+        c.waiting_veh_s += total_h
+        c.co2_mg += total_e
+        c.network_co2_mg += total_e + other_e
 
     def measure(self) -> dict[str, SignalMeasurement]:
         """Per-signal measurement at a decision instant; resets the interval accumulators."""
         conn = self.conn
         lane_api, veh_api = conn.lane, conn.vehicle
         now = float(conn.simulation.getTime())
+        c, get_stat = self.counters, conn.simulation.getParameter
+        c.departed = int(get_stat("", "stats.vehicles.inserted"))
+        c.arrived = c.departed - int(get_stat("", "stats.vehicles.running"))
+        c.teleports = int(get_stat("", "stats.teleports.total"))
+        get_ids, get_pos, get_acc = lane_api.getLastStepVehicleIDs, veh_api.getLanePosition, veh_api.getAcceleration
+        get_num = lane_api.getLastStepVehicleNumber
+        halt_now, wait, co2 = np.array(self._halt_now), np.array(self._wait), np.array(self._co2)
         out: dict[str, SignalMeasurement] = {}
-        for s, ix in zip(self.signals, self._sig_idx):
-            dists, accs, counts = [], [], np.zeros(len(ix))
+        for s, ix, lengths in zip(self.signals, self._sig_idx, self._lengths):
+            lane_of, pos, acc, counts = [], [], [], []
             for k, ln in enumerate(s.incoming_lanes):
-                ids = lane_api.getLastStepVehicleIDs(ln)
-                counts[k] = len(ids)
-                if ids:
-                    length = s.lane_lengths[ln]
-                    dists.append(np.array([length - veh_api.getLanePosition(v) for v in ids]))
-                    accs.append(np.array([veh_api.getAcceleration(v) for v in ids]))
-                else:
-                    dists.append(np.zeros(0))
-                    accs.append(np.zeros(0))
-            outv = np.array([lane_api.getLastStepVehicleNumber(ln) for ln in s.outgoing_lanes], dtype=float)
+                ids = get_ids(ln)
+                n = len(ids)
+                counts.append(n)
+                if n:
+                    lane_of.extend([k] * n)
+                    pos.extend([get_pos(v) for v in ids])
+                    acc.extend([get_acc(v) for v in ids])
+            lane_idx = np.array(lane_of, dtype=np.intp)
             out[s.id] = SignalMeasurement(
-                now=now, distances=dists, accelerations=accs,
-                halting=self._halt_now[ix].copy(), vehicles=counts, outgoing_vehicles=outv,
-                waiting_veh_s=self._wait[ix].copy(), co2_mg=self._co2[ix].copy(),
-                seconds=self._seconds,
+                now=now, vehicle_lane=lane_idx,
+                vehicle_distance=lengths[lane_idx] - np.array(pos, dtype=float),
+                vehicle_accel=np.array(acc, dtype=float),
+                halting=halt_now[ix], vehicles=np.array(counts, dtype=float),
+                outgoing_vehicles=np.array([get_num(ln) for ln in s.outgoing_lanes], dtype=float),
+                waiting_veh_s=wait[ix], co2_mg=co2[ix], seconds=self._seconds,
             )
-        self._wait[:] = 0
-        self._co2[:] = 0
+        n = len(self.lanes)
+        self._wait, self._co2 = [0.0] * n, [0.0] * n
         self._seconds = 0
         return out

@@ -42,6 +42,7 @@ class DefaultObservation:
         self.cell_length_m = float(cell_length_m)
         self.time_norm_s = float(time_norm_s)
         self.n_cells = int(math.ceil(self.obs_distance_m / self.cell_length_m))
+        self._cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     def size(self, signal: TrafficSignal) -> int:
         return signal.n_green + 2 + len(signal.approaches) + len(signal.incoming_lanes) * self.n_cells
@@ -49,22 +50,36 @@ class DefaultObservation:
     def space(self, signal: TrafficSignal) -> spaces.Box:
         return spaces.Box(0.0, 1.0, shape=(self.size(signal),), dtype=np.float32)
 
+    def _layout(self, signal: TrafficSignal) -> tuple[np.ndarray, np.ndarray]:
+        """(approach index of every incoming lane, 1 / jam capacity of every approach), cached."""
+        cached = self._cache.get(signal.id)
+        if cached is None:
+            lane_pos = {ln: i for i, ln in enumerate(signal.incoming_lanes)}
+            lane_app = np.zeros(len(signal.incoming_lanes), dtype=np.intp)
+            inv_cap = np.zeros(len(signal.approaches))
+            for j, lanes in enumerate(signal.approaches.values()):
+                for ln in lanes:
+                    lane_app[lane_pos[ln]] = j
+                cap = sum(signal.lane_lengths[ln] for ln in lanes) / VEHICLE_SPACING_M
+                inv_cap[j] = 1.0 / max(cap, 1.0)
+            cached = self._cache[signal.id] = (lane_app, inv_cap)
+        return cached
+
     def __call__(self, signal: TrafficSignal, m: SignalMeasurement) -> np.ndarray:
-        obs = np.zeros(self.size(signal), dtype=np.float32)
+        lane_app, inv_cap = self._layout(signal)
+        n_app = inv_cap.size
+        obs = np.zeros(signal.n_green + 2 + n_app + lane_app.size * self.n_cells, dtype=np.float32)
         obs[signal.green] = 1.0
         k = signal.n_green
         obs[k] = 1.0 if signal.in_transition else 0.0
         obs[k + 1] = min(1.0, signal.time_in_green(m.now) / self.time_norm_s)
         k += 2
-        lane_pos = {ln: i for i, ln in enumerate(signal.incoming_lanes)}
-        for lanes in signal.approaches.values():
-            cap = sum(signal.lane_lengths[ln] for ln in lanes) / VEHICLE_SPACING_M
-            veh = sum(m.vehicles[lane_pos[ln]] for ln in lanes)
-            obs[k] = min(1.0, veh / max(cap, 1.0))
-            k += 1
-        nc = self.n_cells
-        for i, d in enumerate(m.distances):
-            if d.size:
-                cells = np.floor(d[(d >= 0) & (d < self.obs_distance_m)] / self.cell_length_m).astype(int)
-                obs[k + i * nc + cells] = 1.0
+        volume = np.bincount(lane_app, weights=m.vehicles, minlength=n_app) * inv_cap
+        obs[k:k + n_app] = np.minimum(volume, 1.0)
+        k += n_app
+        d = m.vehicle_distance
+        if d.size:
+            keep = (d >= 0) & (d < self.obs_distance_m)
+            cells = (d[keep] // self.cell_length_m).astype(np.intp)
+            obs[k + m.vehicle_lane[keep] * self.n_cells + cells] = 1.0
         return obs

@@ -15,7 +15,7 @@ and :mod:`~forl_ma.envs.tsc.metrics` for what the agents see and what is reporte
 - ``incoming_halting``, ``incoming_vehicles`` (aligned with ``signal.incoming_lanes``),
   ``outgoing_vehicles`` (``signal.outgoing_lanes``) — used by scripted controllers;
 - ``metrics``: running counts since reset (``departed``, ``arrived``, ``teleports``,
-  ``waiting_veh_s`` and ``co2_kg`` on the controlled incoming lanes,
+  ``waiting_veh_s`` and ``co2_kg`` on the controlled incoming lanes, ``network_co2_kg``,
   ``running_mean_waiting_s`` = waiting_veh_s / departed);
 - at truncation also ``episode_metrics`` (network-wide, from SUMO's tripinfo records, see
   :func:`forl_ma.envs.tsc.metrics.summarize`): ``mean_waiting_time_s``, ``total_co2_kg``,
@@ -84,10 +84,20 @@ class TSCParallelEnv(ParallelEnv):
         (baselines): ``"static"`` = the network's fixed-time program, ``"actuated"`` = an
         actuated program built from it (gap-based, minDur 5 s, maxDur 2× the green).
         Their actions are validated but not applied; ``infos`` report what SUMO shows.
-    emissions:
-        Enable SUMO's emissions device so per-vehicle CO2 is recorded (``total_co2_kg``).
-        Costs simulation speed; with ``False`` ``total_co2_kg`` is NaN (the CO2 reward term,
-        computed per lane, still works).
+    co2:
+        How CO2 is measured (HBEFA, per simulated second, lane subscriptions):
+        ``"all"`` (default) every lane of the network, giving the episode's ``total_co2_kg``;
+        ``"incoming"`` only the controlled incoming lanes (reward term; ``total_co2_kg`` NaN);
+        ``"none"`` no CO2 at all (reward term 0; fastest, like sumo-rl's default).
+    vehicle_records:
+        Record every vehicle's trip with SUMO's tripinfo device (waiting time, stops, ...),
+        the source of the episode metrics. ``False`` is ~15% faster SUMO; the episode metrics
+        then come from the lane counters (``mean_waiting_time_s`` = halting vehicle-seconds
+        on the controlled incoming lanes / vehicles inserted; ``stops_per_vehicle`` NaN).
+    emissions_device:
+        Also enable SUMO's emissions device so every :class:`VehicleRecord` carries its own
+        CO2 (needed to split CO2 by vehicle group; ``total_co2_kg`` then comes from the
+        records). It computes all HBEFA pollutants for every vehicle: about 2x slower SUMO.
     time_to_teleport:
         SUMO ``--time-to-teleport`` [s] (-1 disables teleports).
     tls_ids:
@@ -120,7 +130,9 @@ class TSCParallelEnv(ParallelEnv):
         backend: str = "libsumo",
         render_mode: str | None = None,
         sumo_programs: Mapping[str, str] | None = None,
-        emissions: bool = True,
+        co2: str = "all",
+        vehicle_records: bool = True,
+        emissions_device: bool = False,
         time_to_teleport: float = 300,
         tls_ids: Sequence[str] | None = None,
         additional_files: Sequence[str] = (),
@@ -142,7 +154,11 @@ class TSCParallelEnv(ParallelEnv):
         self.episode_seconds = int(episode_seconds)
         self.warmup_seconds = int(warmup_seconds)
         self.delta_t = int(delta_t)
-        self.emissions = bool(emissions)
+        self.co2 = co2
+        self.emissions_device = bool(emissions_device)
+        self.vehicle_records_enabled = bool(vehicle_records)
+        if emissions_device and not vehicle_records:
+            raise ValueError("emissions_device=True needs vehicle_records=True (CO2 is stored in the records)")
         self.time_to_teleport = time_to_teleport
         self.reward_weights = dict(DEFAULT_WEIGHTS if reward_weights is None else reward_weights)
         self.reward_scale = float(reward_scale)
@@ -188,7 +204,7 @@ class TSCParallelEnv(ParallelEnv):
         self._act_spaces = {a: spaces.Discrete(s.n_green) for a, s in self.signals.items()}
         self._base_seed = int(seed)
         self._episode = 0
-        self._sampler = LaneSampler(self.signals.values())
+        self._sampler = LaneSampler(self.signals.values(), co2=co2)
         self.sim: Simulation | None = None
         self._step_listeners: list[StepListener] = []
         self._reset_listeners: list[StepListener] = []
@@ -276,12 +292,12 @@ class TSCParallelEnv(ParallelEnv):
         self._tripinfo = os.path.join(self._workdir(), f"tripinfo_{self._episode}.xml")
         args = ["-n", self.net_file, "-r", self.route_file, "--seed", str(seed),
                 "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
-                "--time-to-teleport", str(self.time_to_teleport),
-                "--tripinfo-output", self._tripinfo, "--tripinfo-output.write-unfinished", "true",
-                "--begin", "0"]
+                "--time-to-teleport", str(self.time_to_teleport), "--begin", "0"]
+        if self.vehicle_records_enabled:
+            args += ["--tripinfo-output", self._tripinfo, "--tripinfo-output.write-unfinished", "true"]
         if self.additional_files:
             args += ["-a", ",".join(self.additional_files)]
-        if self.emissions:
+        if self.emissions_device:
             args += ["--device.emissions.probability", "1"]
         if self.render_mode == "human":
             args += ["--start", "true", "--quit-on-end", "true"]
@@ -346,6 +362,12 @@ class TSCParallelEnv(ParallelEnv):
             raise ValueError(f"no action for agents {missing}: every live agent must act each step")
         out = {}
         for agent, act in actions.items():
+            if type(act) is int or isinstance(act, np.integer):  # fast path
+                a = int(act)
+                if not 0 <= a < self._act_spaces[agent].n:
+                    raise ValueError(f"action {a} for agent {agent!r} outside its action space {self._act_spaces[agent]}")
+                out[agent] = a
+                continue
             arr = np.asarray(act)
             if arr.shape != () or not np.issubdtype(arr.dtype, np.integer) and not (
                     np.issubdtype(arr.dtype, np.floating) and float(arr) == int(arr)):
@@ -420,17 +442,28 @@ class TSCParallelEnv(ParallelEnv):
                 "departed": float(c.departed), "arrived": float(c.arrived),
                 "teleports": float(c.teleports), "waiting_veh_s": float(c.waiting_veh_s),
                 "co2_kg": c.co2_mg / 1e6,
+                "network_co2_kg": c.network_co2_mg / 1e6,
                 "running_mean_waiting_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
             },
         }
 
     def _finish_episode(self) -> None:
         teleports = self._sampler.counters.teleports
+        c = self._sampler.counters
         self._close_sim()  # flushes tripinfo (write-unfinished) to disk
-        self.vehicle_records = parse_tripinfo(self._tripinfo)
-        self.episode_metrics = summarize(self.vehicle_records, teleports=teleports)
-        if not self.emissions:
-            self.episode_metrics["total_co2_kg"] = float("nan")
+        if self.vehicle_records_enabled:
+            self.vehicle_records = parse_tripinfo(self._tripinfo)
+            self.episode_metrics = summarize(self.vehicle_records, teleports=teleports)
+        else:
+            self.episode_metrics = {
+                "vehicles": float(c.departed), "throughput": float(c.arrived),
+                "mean_waiting_time_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
+                "stops_per_vehicle": float("nan"), "total_co2_kg": float("nan"),
+                "mean_travel_time_s": float("nan"), "mean_time_loss_s": float("nan"),
+                "teleports": float(teleports),
+            }
+        if not self.emissions_device:  # records carry no CO2: use the lane totals
+            self.episode_metrics["total_co2_kg"] = c.network_co2_mg / 1e6 if self.co2 == "all" else float("nan")
 
     def _close_sim(self) -> None:
         if self.sim is not None:

@@ -1,0 +1,232 @@
+"""Simulated seconds per wall second of the traffic-signal envs (issue 3, item 6).
+
+Random actions, 3 s decisions, on sumo-rl's ``single-intersection`` network and routes:
+
+- ``bare_static``   bare libsumo stepping the same simulation 1 s at a time, SUMO's own
+                    static program, nothing read (the floor the CEO quoted);
+- ``bare_random``   bare libsumo, 1 s steps, random green every 3 s with 2 s yellow and 5 s
+                    min green set by ``setRedYellowGreenState``, nothing read (the floor for
+                    the same *traffic* as the random-action envs: random switching makes
+                    longer queues, and SUMO itself slower);
+- ``ours``          ``tsc_v0`` with defaults (``co2="all"``: network CO2 every second) but
+                    yellow 2 s / min green 5 s / no teleports, to match sumo-rl's dynamics;
+- ``ours_no_co2``   the same with ``co2="none"`` (no emission model: like sumo-rl's default);
+- ``sumo_rl``       ``sumo_rl.SumoEnvironment(single_agent=True, delta_time=3)`` as a new user
+                    gets it (TraCI); ``sumo_rl_libsumo`` the same with ``LIBSUMO_AS_TRACI=1``.
+
+Every measurement runs in a fresh subprocess (libsumo: one simulation per process); the
+configurations are interleaved over ``--rounds`` rounds and the median is reported, with
+the two ratios ours / sumo_rl and bare / ours. Then ``grid_v0`` (4 lights) and aggregate
+throughput of 1, 2 and 4 worker processes each running its own ``intersection_v0``.
+
+sumo-rl is installed only for this benchmark, with ``pip install --no-deps --target``
+into ``--sumo-rl-dir`` (default ``~/.cache/forl_ma/sumo_rl``); it is never a dependency.
+
+Usage:  ``python benchmarks/tsc_throughput.py [--seconds 3600] [--rounds 3]``
+Writes ``results/tsc_throughput.json`` and ``.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_SRL_DIR = os.path.expanduser("~/.cache/forl_ma/sumo_rl")
+
+
+def ensure_sumo_rl(target: str) -> str:
+    """Install sumo-rl (no dependencies; they are ours already) into ``target``."""
+    if not os.path.isdir(os.path.join(target, "sumo_rl")):
+        os.makedirs(target, exist_ok=True)
+        subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", target,
+                        "sumo-rl==1.4.5"], check=True)
+    return target
+
+
+def nets(srl_dir: str) -> tuple[str, str]:
+    d = os.path.join(srl_dir, "sumo_rl", "nets", "single-intersection")
+    return os.path.join(d, "single-intersection.net.xml"), os.path.join(d, "single-intersection.rou.xml")
+
+
+# ----------------------------------------------------------------------------- workers
+def run_bare(net: str, rou: str, seconds: int, random_control: bool) -> float:
+    import random
+
+    import libsumo
+
+    libsumo.start(["sumo", "-n", net, "-r", rou, "--seed", "0", "--no-step-log", "true",
+                   "--no-warnings", "true", "--time-to-teleport", "-1"])
+    tls = libsumo.trafficlight.getIDList()[0]
+    logic = libsumo.trafficlight.getAllProgramLogics(tls)[0]
+    greens = [p.state for p in logic.phases if "y" not in p.state and ("G" in p.state or "g" in p.state)]
+    rng = random.Random(0)
+    g, pend, since, yellow = 0, 0, 0, ""
+    t0 = time.perf_counter()
+    for t in range(seconds):
+        if random_control:
+            if t % 3 == 0 and pend == 0 and since >= 5:
+                a = rng.randrange(len(greens))
+                if a != g:
+                    yellow = "".join("y" if c in "Gg" and d not in "Gg" else c for c, d in zip(greens[g], greens[a]))
+                    g, pend, since = a, 2, -2
+            libsumo.trafficlight.setRedYellowGreenState(tls, yellow if pend else greens[g])
+            pend = max(0, pend - 1)
+            since += 1
+        libsumo.simulationStep(t + 1)
+    el = time.perf_counter() - t0
+    libsumo.close()
+    return seconds / el
+
+
+def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0") -> float:
+    import numpy as np
+
+    sys.path.insert(0, ROOT)
+    from forl_ma.envs import registry
+
+    if env_name == "tsc_v0":
+        env = registry.make_parallel_env("tsc_v0", net_file=net, route_file=rou, episode_seconds=seconds,
+                                         yellow_time=2, min_green=5, time_to_teleport=-1, co2=co2)
+    else:
+        env = registry.make_parallel_env(env_name, episode_seconds=seconds, co2=co2)
+    obs, infos = env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    while env.agents:
+        acts = {}
+        for a in env.agents:
+            m = infos[a]["action_mask"]
+            acts[a] = int(rng.choice(np.flatnonzero(m)))
+        obs, r, te, tr, infos = env.step(acts)
+    el = time.perf_counter() - t0
+    env.close()
+    return seconds / el
+
+
+def run_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str, use_libsumo: bool) -> float:
+    if use_libsumo:
+        os.environ["LIBSUMO_AS_TRACI"] = "1"
+    if "SUMO_HOME" not in os.environ:  # sumo-rl insists on it; the eclipse-sumo wheel knows it
+        from sumo import SUMO_HOME
+
+        os.environ["SUMO_HOME"] = SUMO_HOME
+    sys.path.insert(0, srl_dir)
+    from sumo_rl import SumoEnvironment
+
+    env = SumoEnvironment(net_file=net, route_file=rou, single_agent=True, use_gui=False,
+                          num_seconds=seconds, delta_time=3, yellow_time=2, min_green=5,
+                          sumo_seed=0, sumo_warnings=False)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    t0 = time.perf_counter()
+    done = False
+    while not done:
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        done = term or trunc
+    el = time.perf_counter() - t0
+    env.close()
+    return seconds / el
+
+
+def worker_main(argv: list[str]) -> None:
+    kind, seconds = argv[0], int(argv[1])
+    net, rou, srl = argv[2], argv[3], argv[4]
+    if kind == "bare_static":
+        v = run_bare(net, rou, seconds, False)
+    elif kind == "bare_random":
+        v = run_bare(net, rou, seconds, True)
+    elif kind == "ours":
+        v = run_ours(net, rou, seconds, "all")
+    elif kind == "ours_no_co2":
+        v = run_ours(net, rou, seconds, "none")
+    elif kind == "sumo_rl":
+        v = run_sumo_rl(net, rou, seconds, srl, False)
+    elif kind == "sumo_rl_libsumo":
+        v = run_sumo_rl(net, rou, seconds, srl, True)
+    elif kind in ("grid_v0", "intersection_v0", "arterial_v0"):
+        v = run_ours("", "", seconds, "all", env_name=kind)
+    else:
+        raise SystemExit(f"unknown kind {kind}")
+    print(json.dumps({"sim_s_per_wall_s": v}))
+
+
+def measure(kind: str, seconds: int, net: str, rou: str, srl: str, n_procs: int = 1) -> float:
+    """Aggregate sim-s per wall-s of ``n_procs`` concurrent subprocesses running ``kind``."""
+    cmd = [sys.executable, os.path.abspath(__file__), "--worker", kind, str(seconds), net, rou, srl]
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(n_procs)]
+    outs = [p.communicate()[0] for p in procs]
+    wall = time.perf_counter() - t0
+    for p in procs:
+        if p.returncode:
+            raise RuntimeError(f"{kind} worker failed")
+    rates = [json.loads(o.strip().splitlines()[-1])["sim_s_per_wall_s"] for o in outs]
+    if n_procs == 1:
+        return rates[0]  # timed inside the worker (excludes interpreter start / sim load)
+    return n_procs * seconds / wall  # includes start-up of every worker
+
+
+def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == "--worker":
+        worker_main(sys.argv[2:])
+        return
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seconds", type=int, default=3600, help="simulated seconds per run")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved repetitions (median reported)")
+    ap.add_argument("--sumo-rl-dir", default=DEFAULT_SRL_DIR)
+    ap.add_argument("--skip-workers", action="store_true", help="skip the 1/2/4 worker-process figure")
+    ap.add_argument("--out", default=os.path.join(ROOT, "results"))
+    args = ap.parse_args()
+
+    srl = ensure_sumo_rl(args.sumo_rl_dir)
+    net, rou = nets(srl)
+    kinds = ["bare_static", "bare_random", "ours", "ours_no_co2", "sumo_rl", "sumo_rl_libsumo", "grid_v0"]
+    samples: dict[str, list[float]] = {k: [] for k in kinds}
+    for r in range(args.rounds):
+        for k in kinds:
+            samples[k].append(measure(k, args.seconds, net, rou, srl))
+            print(f"round {r + 1}/{args.rounds} {k:16s} {samples[k][-1]:8.0f} sim-s/wall-s", flush=True)
+    med = {k: statistics.median(v) for k, v in samples.items()}
+    rows = [{"config": k, "median_sim_s_per_wall_s": round(med[k], 1),
+             "samples": " ".join(f"{x:.0f}" for x in samples[k])} for k in kinds]
+    workers = {}
+    if not args.skip_workers:
+        for n in (1, 2, 4):
+            workers[n] = measure("intersection_v0", args.seconds, net, rou, srl, n_procs=n)
+            rows.append({"config": f"intersection_v0 x{n} workers (aggregate, incl. start-up)",
+                         "median_sim_s_per_wall_s": round(workers[n], 1), "samples": ""})
+    ratios = {
+        "ours / sumo_rl": med["ours"] / med["sumo_rl"],
+        "ours_no_co2 / sumo_rl": med["ours_no_co2"] / med["sumo_rl"],
+        "ours / sumo_rl_libsumo": med["ours"] / med["sumo_rl_libsumo"],
+        "bare_static / ours": med["bare_static"] / med["ours"],
+        "bare_random / ours": med["bare_random"] / med["ours"],
+        "bare_random / ours_no_co2": med["bare_random"] / med["ours_no_co2"],
+    }
+    print(f"\nsingle-intersection (sumo-rl), {args.seconds} s, 3 s decisions, random actions, cpu={os.cpu_count()}")
+    print(f"{'config':58s} {'sim-s/wall-s':>12s}  samples")
+    for row in rows:
+        print(f"{row['config']:58s} {row['median_sim_s_per_wall_s']:12.0f}  {row['samples']}")
+    print()
+    for k, v in ratios.items():
+        print(f"{k:30s} {v:6.2f}x")
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "tsc_throughput.json"), "w") as fh:
+        json.dump({"seconds": args.seconds, "rounds": args.rounds, "samples": samples, "median": med,
+                   "workers": workers, "ratios": ratios, "cpu_count": os.cpu_count()}, fh, indent=2)
+    with open(os.path.join(args.out, "tsc_throughput.csv"), "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=["config", "median_sim_s_per_wall_s", "samples"])
+        w.writeheader()
+        w.writerows(rows)
+    print(f"\nwrote {args.out}/tsc_throughput.json and .csv")
+
+
+if __name__ == "__main__":
+    main()
