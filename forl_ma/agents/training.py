@@ -86,6 +86,10 @@ class TrainConfig:
             raise ValueError(f"algo must be one of {ALGOS}, got {self.algo!r}")
         if self.horizon < 1:
             raise ValueError(f"horizon L must be ≥ 1, got {self.horizon}")
+        from forl_ma.envs.registry import ENV_MODULES
+
+        if self.env not in ENV_MODULES:
+            raise ValueError(f"unknown env {self.env!r}; known envs: {', '.join(sorted(ENV_MODULES))}")
         if self.timesteps <= 0:
             raise ValueError(f"timesteps must be > 0, got {self.timesteps}")
         if self.method in ("ppo", "lc"):
@@ -210,31 +214,35 @@ def train(
     write_json_atomic(run_dir / "config.json", config.to_dict())
     status = {"status": "running", "command": sys.argv, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
     write_json_atomic(run_dir / "run.json", status)
-    vec_env = build_vec_env(config)
     t0 = time.time()
+    vec_env = None
     try:
+        vec_env = build_vec_env(config)
         if model is None:
             model = build_model(config, vec_env, tensorboard_log=str(run_dir / "tb"))
         else:
             model.set_env(vec_env)
+        steps0 = model.num_timesteps
         callback = ForecastMetricsCallback(run_dir, None if progress_bar else print_every_s, config.timesteps)
         try:
             model.learn(config.timesteps, callback=callback, progress_bar=progress_bar, tb_log_name="run",
-                        reset_num_timesteps=model.num_timesteps == 0)
+                        reset_num_timesteps=steps0 == 0)
             status["status"] = "completed"
         except KeyboardInterrupt:
             status["status"] = "interrupted"
-        except Exception as exc:
-            status.update(status="failed", error=f"{type(exc).__name__}: {exc}")
-            write_json_atomic(run_dir / "run.json", status)
-            raise
         wall = time.time() - t0
         save_model_atomic(model, run_dir / "model.zip")
         status.update(timesteps=int(model.num_timesteps), wall_s=round(wall, 1),
-                      steps_per_s=round(model.num_timesteps / max(wall, 1e-9), 1))
+                      steps_per_s=round((model.num_timesteps - steps0) / max(wall, 1e-9), 1))
         write_json_atomic(run_dir / "run.json", status)
+    except Exception as exc:
+        if status["status"] == "running":
+            status.update(status="failed", error=f"{type(exc).__name__}: {exc}")
+            write_json_atomic(run_dir / "run.json", status)
+        raise
     finally:
-        vec_env.close()
+        if vec_env is not None:
+            vec_env.close()
     if status["status"] == "interrupted":
         raise KeyboardInterrupt(f"training interrupted; partial run saved in {run_dir}")
     return run_dir

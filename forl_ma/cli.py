@@ -1,0 +1,138 @@
+"""``forl-ma`` command line: train, evaluate, probe, demo.
+
+    forl-ma train --env lunarlander_v0 --method rc+lc -L 5 --kappa 0.05 --lam 0.5 \\
+                  --timesteps 1000000 --seed 0 --n-envs 8 --out runs/ll_forl
+    forl-ma evaluate runs/ll_forl --episodes 20
+    forl-ma demo
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from forl_ma.agents.training import ALGOS, METHODS, TrainConfig
+
+
+def _json_dict(text: str) -> dict:
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not valid JSON: {exc}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError("must be a JSON object, e.g. '{\"continuous\": true}'")
+    return value
+
+
+def _add_train(sub) -> None:
+    p = sub.add_parser("train", help="train PPO or a FoRL agent; writes a run folder")
+    p.add_argument("--env", default="lunarlander_v0", help="registered env name (see forl_ma.envs.ENV_MODULES)")
+    p.add_argument("--env-kwargs", type=_json_dict, default={}, help="JSON object of env options")
+    p.add_argument("--method", choices=METHODS, default="rc+lc")
+    p.add_argument("--algo", choices=ALGOS, default="ppo")
+    p.add_argument("-L", "--horizon", type=int, default=5, help="forecast horizon L (executed action included)")
+    p.add_argument("--kappa", type=float, default=0.1, help="RC weight κ per mismatching forecast (eq. 8)")
+    p.add_argument("--beta", type=float, default=1.0, help="decay β over forecast distance (eq. 8-9)")
+    p.add_argument("--lam", type=float, default=0.5, help="LC weight λ of the forecast loss (eq. 10)")
+    p.add_argument("--no-feedback", action="store_true", help="ablation FoRL_-FAO: no forecasts in the observation")
+    p.add_argument("--timesteps", type=int, default=1_000_000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--n-envs", type=int, default=None, help="parallel env copies (default per env)")
+    p.add_argument("--subprocess", action="store_true", help="one worker process per env copy (needed for libsumo)")
+    p.add_argument("--algo-kwargs", type=_json_dict, default={}, help="JSON object of SB3 hyperparameters")
+    p.add_argument("--out", required=True, help="run folder to create")
+
+
+def _add_evaluate(sub) -> None:
+    p = sub.add_parser("evaluate", help="evaluate a run folder: r_env and IF(h); writes JSON")
+    p.add_argument("run", help="run folder made by `forl-ma train`")
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--stochastic", action="store_true", help="sample actions instead of the mode")
+    p.add_argument("--seed", type=int, default=10_000)
+    p.add_argument("--env-kwargs", type=_json_dict, default={}, help="JSON env options overriding the run's")
+    p.add_argument("--json", default=None, help="output file (default RUN/eval.json)")
+
+
+def cmd_train(a) -> int:
+    from forl_ma.agents.training import train
+
+    cfg = TrainConfig(
+        env=a.env, env_kwargs=a.env_kwargs, method=a.method, algo=a.algo, horizon=a.horizon, kappa=a.kappa,
+        beta=a.beta, lam=a.lam, feedback=not a.no_feedback, timesteps=a.timesteps, seed=a.seed,
+        n_envs=a.n_envs, subprocess=a.subprocess, algo_kwargs=a.algo_kwargs,
+    )
+    run_dir = train(cfg, a.out)
+    print(f"run saved in {run_dir}")
+    return 0
+
+
+def cmd_evaluate(a) -> int:
+    from forl_ma.agents.evaluation import evaluate_policy
+    from forl_ma.agents.training import EnvFactory, load_run
+    from forl_ma.utils import write_json_atomic
+
+    config, model = load_run(a.run)
+    result = evaluate_policy(model, EnvFactory.from_config(config, **a.env_kwargs), episodes=a.episodes,
+                             deterministic=not a.stochastic, seed=a.seed)
+    out = Path(a.json) if a.json else Path(a.run) / "eval.json"
+    write_json_atomic(out, {"run": str(a.run), "config": config.to_dict(), **result})
+    print(format_evaluation(result))
+    print(f"written to {out}")
+    return 0
+
+
+def format_evaluation(result: dict) -> str:
+    lines = [f"episodes {result['episodes']} ({'deterministic' if result['deterministic'] else 'stochastic'})",
+             f"r_env  {result['r_env_mean']:.2f} ± {result['r_env_std']:.2f}"]
+    for h, v in result.get("IF", {}).items():
+        lines.append(f"IF({h})  {100 * v:.1f} %")
+    for h, v in result.get("ERR", {}).items():
+        lines.append(f"ERR({h}) {v:.4f}")
+    return "\n".join(lines)
+
+
+def cmd_demo(a) -> int:
+    from forl_ma.demo import run_demo
+
+    return run_demo(a)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="forl-ma", description="Forecasting-Conditioned RL for multi-agent coordination")
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_train(sub)
+    _add_evaluate(sub)
+    p = sub.add_parser("demo", help="the main job: train and compare PPO and FoRL on the shipped default")
+    p.add_argument("--out", default="results/demo")
+    p.add_argument("--timesteps", type=int, default=None, help="training budget per agent (default: the demo's)")
+    try:
+        from forl_ma.probes.cli import add_probe_parser
+    except ImportError:
+        add_probe_parser = None
+    if add_probe_parser is not None:
+        add_probe_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    a = parser.parse_args(argv)
+    handlers = {"train": cmd_train, "evaluate": cmd_evaluate, "demo": cmd_demo}
+    if a.command == "probe":
+        from forl_ma.probes.cli import run_probe
+
+        return run_probe(a)
+    try:
+        return handlers[a.command](a)
+    except (ValueError, KeyError, FileNotFoundError, FileExistsError, TypeError) as exc:
+        print(f"forl-ma {a.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        print(f"forl-ma {a.command}: {exc or 'interrupted'}", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,139 @@
+"""Training end to end on LunarLander at tiny budgets: runs, run folders, save/load, CLI."""
+
+import json
+
+import numpy as np
+import pytest
+import torch as th
+
+from forl_ma.agents.evaluation import evaluate_policy
+from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
+from forl_ma.agents.training import EnvFactory, TrainConfig, build_vec_env, load_run, train
+from forl_ma.cli import main as cli_main
+
+TINY = dict(n_envs=2, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=2))
+
+
+def test_rc_lc_training_run_folder_and_metrics(tmp_path):
+    cfg = TrainConfig(method="rc+lc", horizon=3, kappa=0.1, lam=0.5, timesteps=512, **TINY)
+    run = train(cfg, tmp_path / "run", print_every_s=None)
+    files = {p.name for p in run.iterdir()}
+    assert {"config.json", "run.json", "metrics.csv", "metrics.json", "model.zip", "tb"} <= files
+    assert not [f for f in files if f.endswith(".tmp") or f.startswith(".")]
+    status = json.loads((run / "run.json").read_text())
+    assert status["status"] == "completed" and status["timesteps"] >= 512 and status["steps_per_s"] > 0
+    rows = json.loads((run / "metrics.json").read_text())
+    last = rows[-1]
+    for key in ("IF_2", "IF_3", "entropy_executed", "forecast_loss", "steps_per_s"):
+        assert key in last, key
+    assert 0.0 <= last["IF_3"] <= last["IF_2"] <= 1.0
+    assert json.loads((run / "config.json").read_text())["kappa"] == 0.1
+    with pytest.raises(FileExistsError):
+        train(cfg, run)
+
+
+def test_method_sets_active_weights():
+    assert TrainConfig(method="rc", kappa=0.3, lam=0.7).lam == 0.0
+    assert TrainConfig(method="lc", kappa=0.3, lam=0.7).kappa == 0.0
+    ppo = TrainConfig(method="ppo")
+    assert (ppo.kappa, ppo.lam, ppo.forl) == (0.0, 0.0, False)
+    with pytest.raises(ValueError, match="method"):
+        TrainConfig(method="dqn")
+    with pytest.raises(ValueError, match="unknown env"):
+        TrainConfig(env="nowhere_v0")
+
+
+def test_save_load_round_trip_gives_identical_actions(tmp_path):
+    cfg = TrainConfig(method="lc", horizon=4, lam=1.0, timesteps=256, **TINY)
+    run = train(cfg, tmp_path / "r", print_every_s=None)
+    config, loaded = load_run(run)
+    assert isinstance(loaded, FoRLPPO) and loaded.horizon == 4 and loaded.lam == 1.0
+    venv = build_vec_env(config)
+    obs = venv.reset()
+    venv.close()
+    fresh = FoRLPPO.load(run / "model.zip")
+    a1, _ = loaded.predict(obs, deterministic=True)
+    a2, _ = fresh.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(a1, a2)
+    assert a1.shape == (2, 4)
+
+
+@pytest.mark.parametrize("algo_cls", [FoRLPPO, FoRLA2C])
+def test_lc_update_teaches_forecast_heads_the_executed_actions(algo_cls):
+    """Fill a rollout whose executed actions are always 2 and run the trainer's update: with λ > 0
+    the 1-step forecast head learns to announce 2; with λ = 0 it stays near uniform (CE ≈ ln 4)."""
+    from forl_ma.agents.loss_conditioning import forecast_loss
+
+    ces = {}
+    for lam in (0.0, 2.0):
+        venv = build_vec_env(TrainConfig(method="rc", horizon=2, n_envs=2))
+        extra = dict(batch_size=64, n_epochs=4) if algo_cls is FoRLPPO else {}
+        model = algo_cls("MlpPolicy", venv, horizon=2, lam=lam, seed=0, n_steps=64, ent_coef=0.0, learning_rate=3e-3, **extra)
+        model._setup_learn(64)
+        buf = model.rollout_buffer
+        rng = np.random.default_rng(0)
+        for _ in range(model.n_steps):
+            obs = rng.normal(size=(2, venv.observation_space.shape[0])).astype(np.float32)
+            actions = np.array([[2, rng.integers(4)], [2, rng.integers(4)]])
+            with th.no_grad():
+                _, log_prob, _, _ = model.policy.evaluate_with_distribution(th.as_tensor(obs), th.as_tensor(actions))
+            buf.add(obs, actions, np.zeros(2), np.zeros(2), th.zeros(2), log_prob)
+        buf.compute_returns_and_advantage(th.zeros(2), np.zeros(2))
+        for _ in range(10 if algo_cls is FoRLPPO else 40):
+            model.train()
+        data = next(buf.get(None))
+        _, _, _, dist = model.policy.evaluate_with_distribution(data.observations, data.actions)
+        ces[lam] = forecast_loss(dist, data.forecast_targets, data.forecast_mask, 2, 1.0)[0].item()
+        venv.close()
+    assert ces[0.0] == pytest.approx(np.log(4), abs=0.05), ces
+    assert ces[2.0] < 0.5, ces
+
+
+def test_a2c_variant_runs_on_the_same_code_path(tmp_path):
+    cfg = TrainConfig(method="rc+lc", algo="a2c", horizon=2, kappa=0.1, lam=0.5, timesteps=200, n_envs=2,
+                      algo_kwargs=dict(n_steps=20))
+    run = train(cfg, tmp_path / "a2c", print_every_s=None)
+    _, model = load_run(run)
+    assert isinstance(model, FoRLA2C)
+
+
+def test_continuous_highway_forl_training_smoke(tmp_path):
+    cfg = TrainConfig(env="highway_v0", env_kwargs={"continuous": True, "config": {"duration": 4}}, method="rc+lc",
+                      horizon=2, kappa=0.1, lam=0.5, timesteps=64, n_envs=2,
+                      algo_kwargs=dict(n_steps=32, batch_size=32, n_epochs=1))
+    run = train(cfg, tmp_path / "hw", print_every_s=None)
+    config, model = load_run(run)
+    res = evaluate_policy(model, EnvFactory.from_config(config), episodes=1)
+    assert set(res["ERR"]) == {2} and res["ERR"][2] >= 0.0
+
+
+def test_interrupted_run_leaves_complete_files(tmp_path, monkeypatch):
+    from stable_baselines3 import PPO
+
+    def interrupt(self, *a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(PPO, "learn", interrupt)
+    cfg = TrainConfig(method="ppo", timesteps=1000, **TINY)
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, tmp_path / "i", print_every_s=None)
+    status = json.loads((tmp_path / "i" / "run.json").read_text())
+    assert status["status"] == "interrupted"
+    assert (tmp_path / "i" / "model.zip").exists()
+    assert not [p for p in (tmp_path / "i").iterdir() if p.name.startswith(".")]
+
+
+def test_cli_train_then_evaluate(tmp_path, capsys):
+    out = tmp_path / "cli"
+    rc = cli_main(["train", "--method", "rc", "-L", "3", "--kappa", "0.2", "--timesteps", "256", "--n-envs", "2",
+                   "--algo-kwargs", '{"n_steps": 128, "batch_size": 64, "n_epochs": 1}', "--out", str(out)])
+    assert rc == 0
+    rc = cli_main(["evaluate", str(out), "--episodes", "2"])
+    assert rc == 0
+    printed = capsys.readouterr().out
+    assert "r_env" in printed and "IF(3)" in printed
+    result = json.loads((out / "eval.json").read_text())
+    assert result["episodes"] == 2 and set(result["IF"]) == {"2", "3"}
+    assert cli_main(["train", "--env", "nope_v0", "--out", str(tmp_path / "x")]) == 2
+    assert not (tmp_path / "x").exists()
+    assert cli_main(["evaluate", str(tmp_path / "missing")]) == 2

@@ -1,0 +1,99 @@
+"""ParallelVecEnv: parameter-sharing slots, seeding, SB3 episode conventions, workers."""
+
+import functools
+
+import numpy as np
+import pytest
+
+from forl_ma.agents import FoRLWrapper
+from forl_ma.agents.vec_env import ParallelVecEnv, WorkerError
+from forl_ma.envs import make_parallel_env
+from tests.toy_envs import ToyEnv
+
+
+def _toy_disc(length=3):
+    return ToyEnv(length=length, agents=("d0", "d1"))
+
+
+def test_slots_are_agents_of_all_copies_and_episode_conventions():
+    venv = ParallelVecEnv([_toy_disc, _toy_disc])
+    assert venv.num_envs == 4
+    assert venv.slot_agents == [(0, "d0"), (0, "d1"), (1, "d0"), (1, "d1")]
+    obs = venv.reset()
+    assert obs.shape == (4, 2)
+    for t in range(3):
+        obs, rew, dones, infos = venv.step(np.array([0, 1, 2, 0]))
+    assert dones.all()
+    assert all(i["TimeLimit.truncated"] for i in infos)
+    np.testing.assert_array_equal(infos[0]["terminal_observation"], [3.0, 0.0])
+    assert infos[1]["episode"] == {"r": 3.0, "l": 3, "t": pytest.approx(infos[1]["episode"]["t"])}
+    np.testing.assert_array_equal(obs[:, 0], 0.0)  # auto-reset observation
+    assert infos[3]["agent"] == "d1" and infos[3]["env_index"] == 1
+    venv.close()
+
+
+def test_seed_makes_resets_reproducible_and_copies_differ():
+    f = functools.partial(make_parallel_env, "lunarlander_v0")
+    a, b = ParallelVecEnv([f, f]), ParallelVecEnv([f, f])
+    a.seed(7)
+    b.seed(7)
+    oa, ob = a.reset(), b.reset()
+    np.testing.assert_array_equal(oa, ob)
+    assert not np.array_equal(oa[0], oa[1])  # env i uses seed + i
+    a.close()
+    b.close()
+
+
+def test_heterogeneous_spaces_are_rejected_with_a_reason():
+    with pytest.raises(ValueError, match="parameter sharing"):
+        ParallelVecEnv([lambda: ToyEnv(agents=("d", "c"))])
+
+
+def test_dead_slots_until_the_env_ends():
+    class EarlyExit(ToyEnv):
+        def step(self, actions):
+            obs, rew, term, trunc, infos = super().step(actions)
+            if self.t == 1:  # agent d1 terminates early
+                term["d1"] = True
+                self.agents = [a for a in self.agents if a != "d1"]
+            return obs, rew, term, trunc, infos
+
+    venv = ParallelVecEnv([lambda: EarlyExit(length=3, agents=("d0", "d1"))])
+    venv.reset()
+    _, _, dones, infos = venv.step(np.array([0, 0]))
+    assert dones.tolist() == [False, True] and "episode" in infos[1]
+    obs, rew, dones, infos = venv.step(np.array([0, 0]))
+    assert infos[1]["dead"] and dones[1] and rew[1] == 0 and np.all(obs[1] == 0)
+    venv.close()
+
+
+def _failing_env():
+    raise RuntimeError("no network file here")
+
+
+def test_subprocess_workers_run_and_report_errors():
+    f = functools.partial(make_parallel_env, "lunarlander_v0")
+    venv = ParallelVecEnv([f, f], subprocess=True)
+    venv.seed(1)
+    obs = venv.reset()
+    local = ParallelVecEnv([f, f])
+    local.seed(1)
+    np.testing.assert_array_equal(obs, local.reset())
+    obs, _, _, _ = venv.step(np.array([0, 2]))
+    assert obs.shape == (2, 8)
+    procs = [h.process for h in venv._handles]
+    venv.close()
+    local.close()
+    assert not any(p.is_alive() for p in procs)
+    with pytest.raises(WorkerError, match="no network file here"):
+        ParallelVecEnv([_failing_env], subprocess=True)
+
+
+def test_forl_wrapped_env_in_vec_env_exposes_forecast_infos():
+    f = functools.partial(lambda: FoRLWrapper(make_parallel_env("lunarlander_v0"), horizon=3, kappa=0.1))
+    venv = ParallelVecEnv([f])
+    venv.reset()
+    assert venv.action_space.nvec.tolist() == [4, 4, 4]
+    _, _, _, infos = venv.step(np.array([[0, 1, 2]]))
+    assert {"r_env", "r_pred", "forecast"} <= set(infos[0])
+    venv.close()
