@@ -119,7 +119,8 @@ class EnvFactory:
     """Picklable zero-argument env builder (what worker processes receive).
 
     Builds ``make_parallel_env(name, **env_kwargs)`` and, when ``forl`` is given, wraps it in
-    ``FoRLWrapper(env, **forl)``.
+    ``FoRLWrapper(env, **forl)``. An env that carries a ``forecast_channel`` (a traffic env with
+    GLOSA) gets the wrapper's announcements published into it, stamped with its ``delta_t`` [s].
     """
 
     name: str
@@ -128,7 +129,12 @@ class EnvFactory:
 
     def __call__(self) -> ParallelEnv:
         env = make_parallel_env(self.name, **self.env_kwargs)
-        return FoRLWrapper(env, **self.forl) if self.forl is not None else env
+        if self.forl is None:
+            return env
+        forl = dict(self.forl)
+        forl.setdefault("channel", getattr(env, "forecast_channel", None))
+        forl.setdefault("step_length", float(getattr(env, "delta_t", 1.0)))
+        return FoRLWrapper(env, **forl)
 
     @classmethod
     def from_config(cls, config: TrainConfig, **env_overrides) -> "EnvFactory":
