@@ -88,7 +88,8 @@ def cycle_policy(period=4):
 
 def iid_policy(n, seed=0):
     rng = np.random.default_rng(seed)
-    return CallablePolicy(lambda o: rng.integers(n, size=len(o)), batched=True, markov=False, name="iid")
+    return CallablePolicy(lambda o: rng.integers(n, size=len(o)), batched=True, markov=False, name="iid",
+                          non_markov_reason="draws iid random actions")
 
 
 def linear_softmax_policy(W):

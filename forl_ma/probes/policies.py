@@ -42,6 +42,8 @@ class ProbePolicy:
 
     #: the output depends on the observation only (usable by WMU and the Lipschitz proxy Q)
     markov: bool = True
+    #: why ``markov`` is False (shown where WMU / Q are skipped)
+    non_markov_reason: str = "internal state/clock"
     name: str = "policy"
 
     def reset(self, seed: int | None = None) -> None:
@@ -135,6 +137,7 @@ class CallablePolicy(ProbePolicy):
         continuous: bool = False,
         reset_fn: Callable | None = None,
         name: str = "callable",
+        non_markov_reason: str | None = None,
     ):
         self.fn = fn
         self.probs_fn = probs_fn
@@ -143,6 +146,8 @@ class CallablePolicy(ProbePolicy):
         self.continuous = continuous
         self.reset_fn = reset_fn
         self.name = name
+        if non_markov_reason:
+            self.non_markov_reason = non_markov_reason
 
     def reset(self, seed: int | None = None) -> None:
         if self.reset_fn is not None:
@@ -180,6 +185,7 @@ class ControllerPolicy(ProbePolicy):
     """
 
     markov = False
+    non_markov_reason = "a scripted controller acting on the env's info (sim time, lane counts), not on the observation"
 
     def __init__(self, controller, name: str | None = None):
         self.controller = controller

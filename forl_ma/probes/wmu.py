@@ -44,7 +44,7 @@ def wmu_supported(policy) -> tuple[bool, str]:
     if not isinstance(policy, ProbePolicy):
         return False, f"{type(policy).__name__} is not a ProbePolicy"
     if not policy.markov:
-        return False, f"policy {policy.name!r} is not a function of the observation (internal state/clock)"
+        return False, f"policy {policy.name!r} is not a function of the observation ({policy.non_markov_reason})"
     return True, ""
 
 
