@@ -55,6 +55,22 @@ def _add_evaluate(sub) -> None:
     p.add_argument("--json", default=None, help="output file (default RUN/eval.json)")
 
 
+def _add_finetune(sub) -> None:
+    p = sub.add_parser("finetune", help="continue training a run under changed env options (e.g. GLOSA on)")
+    p.add_argument("run", help="run folder made by `forl-ma train`")
+    p.add_argument("--env-kwargs", type=_json_dict, default={}, help="JSON env options merged into the run's")
+    p.add_argument("--timesteps", type=int, required=True)
+    p.add_argument("--out", required=True, help="run folder to create")
+
+
+def cmd_finetune(a) -> int:
+    from forl_ma.agents.training import finetune
+
+    run_dir = finetune(a.run, a.out, a.timesteps, a.env_kwargs)
+    print(f"fine-tuned run saved in {run_dir}")
+    return 0
+
+
 def cmd_train(a) -> int:
     from forl_ma.agents.training import train
 
@@ -104,6 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _add_train(sub)
     _add_evaluate(sub)
+    _add_finetune(sub)
     p = sub.add_parser("demo", help="the main job: train and compare PPO and FoRL on the shipped default")
     p.add_argument("--out", default="results/demo")
     p.add_argument("--timesteps", type=int, default=None, help="training budget per agent (default: the demo's)")
@@ -119,7 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
-    handlers = {"train": cmd_train, "evaluate": cmd_evaluate, "demo": cmd_demo}
+    handlers = {"train": cmd_train, "evaluate": cmd_evaluate, "finetune": cmd_finetune, "demo": cmd_demo}
     if a.command == "probe":
         from forl_ma.probes.cli import run_probe
 

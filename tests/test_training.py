@@ -137,3 +137,15 @@ def test_cli_train_then_evaluate(tmp_path, capsys):
     assert cli_main(["train", "--env", "nope_v0", "--out", str(tmp_path / "x")]) == 2
     assert not (tmp_path / "x").exists()
     assert cli_main(["evaluate", str(tmp_path / "missing")]) == 2
+
+
+def test_cli_finetune_continues_from_a_run(tmp_path):
+    base = tmp_path / "base"
+    assert cli_main(["train", "--method", "rc", "-L", "2", "--timesteps", "128", "--n-envs", "2",
+                     "--algo-kwargs", '{"n_steps": 64, "batch_size": 64, "n_epochs": 1}', "--out", str(base)]) == 0
+    ft = tmp_path / "ft"
+    assert cli_main(["finetune", str(base), "--timesteps", "128", "--out", str(ft)]) == 0
+    cfg = json.loads((ft / "config.json").read_text())
+    assert cfg["init_from"] == str(base) and cfg["timesteps"] == 128
+    status = json.loads((ft / "run.json").read_text())
+    assert status["timesteps"] >= 256  # continued counting from the base run

@@ -78,6 +78,7 @@ class TrainConfig:
     net_arch: list[int] = field(default_factory=lambda: [256, 256])
     algo_kwargs: dict = field(default_factory=dict)
     torch_threads: int = 1
+    init_from: str | None = None  # run folder this run fine-tunes (None: trained from scratch)
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -252,6 +253,18 @@ def train(
     if status["status"] == "interrupted":
         raise KeyboardInterrupt(f"training interrupted; partial run saved in {run_dir}")
     return run_dir
+
+
+def finetune(run_dir: str | Path, out_dir: str | Path, timesteps: int, env_kwargs: dict | None = None, **train_kwargs) -> Path:
+    """Continue training the run in ``run_dir`` under changed env options (e.g. GLOSA vehicles
+    active, paper section 5: the agent's own forecasts now change the dynamics P → P').
+
+    The new run's ``config.json`` records ``init_from`` and the merged ``env_kwargs``.
+    """
+    config, model = load_run(run_dir)
+    new = dataclasses.replace(config, env_kwargs={**config.env_kwargs, **(env_kwargs or {})}, timesteps=int(timesteps),
+                              init_from=str(run_dir))
+    return train(new, out_dir, model=model, **train_kwargs)
 
 
 def load_run(run_dir: str | Path, device: str = "cpu"):
