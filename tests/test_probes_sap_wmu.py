@@ -177,3 +177,18 @@ def test_continuous_actions_sap_and_wmu_err_seq():
     res_w = wmu.evaluate(te, pol)
     assert res_w[1] < 1e-5  # A_t is the policy on the real S_t
     assert res_w[3] < 0.35 * const, (res_w, const)
+
+
+def test_report_multi_agent_rows_and_horizon_errors(tmp_path):
+    from forl_ma.probes.report import write_report
+
+    env = ClockEnv(n_agents=2, T=8)
+    pol = cycle_policy()
+    ds = record_dataset(env, {a: pol for a in env.possible_agents}, 160, 48, 48, progress=False)
+    cfg = ProbeConfig(horizons=(2, 3), model=TransformerConfig(**{**SMALL.__dict__, "max_epochs": 1}), q=False)
+    rep = probe_dataset(ds, {a: pol for a in env.possible_agents}, cfg, label="clock")
+    assert [r["label"] for r in rep["rows"]] == ["clock/agent_0", "clock/agent_1"]
+    js, cs = write_report(rep, tmp_path / "r.json")
+    assert len(cs.read_text().strip().splitlines()) == 1 + 2 * 2  # header + (agent, h) rows
+    with pytest.raises(ValueError, match="longer than every episode"):
+        probe_dataset(ds, {}, ProbeConfig(horizons=(2, 9), model=cfg.model))
