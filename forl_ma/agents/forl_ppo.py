@@ -70,20 +70,29 @@ class _ForecastLossMixin:
         values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
         return values, log_prob, entropy, self.policy.get_distribution(rollout_data.observations)
 
-    def _lc_term(self, rollout_data, distribution):
-        """λ · L_forecast (eq. 10) and its per-k parts, for one minibatch."""
-        loss, per_k = forecast_loss(
+    def _add_forecast_loss(self, loss: th.Tensor, rollout_data, distribution, stats: dict) -> th.Tensor:
+        """Return ``loss + λ · L_forecast`` (eq. 10) for one minibatch; collect logging stats."""
+        with th.no_grad():  # entropy of the executed head only, for logging
+            stats["entropy_executed"].append(executed_entropy(distribution, self.horizon).mean().item())
+        if self.lam == 0 or self.horizon == 1:
+            return loss
+        lc, per_k = forecast_loss(
             distribution, rollout_data.forecast_targets, rollout_data.forecast_mask, self.horizon, self.forecast_beta
         )
-        return self.lam * loss, loss.detach(), per_k
+        stats["forecast_loss"].append(lc.item())
+        stats["per_k"].append(per_k)
+        return loss + self.lam * lc
 
-    def _log_forecast(self, lc_losses: list[float], lc_per_k: list[th.Tensor], exec_entropies: list[float]) -> None:
-        self.logger.record("train/entropy_executed", float(np.mean(exec_entropies)))
-        if lc_losses:
-            self.logger.record("train/forecast_loss", float(np.mean(lc_losses)))
-            per_k = th.stack(lc_per_k).mean(dim=0)
-            for k, v in enumerate(per_k.tolist(), start=1):
+    def _log_forecast(self, stats: dict) -> None:
+        self.logger.record("train/entropy_executed", float(np.mean(stats["entropy_executed"])))
+        if stats["forecast_loss"]:
+            self.logger.record("train/forecast_loss", float(np.mean(stats["forecast_loss"])))
+            for k, v in enumerate(th.stack(stats["per_k"]).mean(dim=0).tolist(), start=1):
                 self.logger.record(f"train/forecast_loss_k{k}", v)
+
+
+def _new_stats() -> dict:
+    return {"entropy_executed": [], "forecast_loss": [], "per_k": []}
 
 
 class FoRLPPO(_ForecastLossMixin, PPO):
@@ -109,7 +118,7 @@ class FoRLPPO(_ForecastLossMixin, PPO):
             clip_range_vf = self.clip_range_vf(self._current_progress_remaining)
 
         entropy_losses, pg_losses, value_losses, clip_fractions = [], [], [], []
-        lc_losses, lc_per_k, exec_entropies = [], [], []  # FoRL
+        stats = _new_stats()  # FoRL
         continue_training = True
         for epoch in range(self.n_epochs):
             approx_kl_divs = []
@@ -141,13 +150,7 @@ class FoRLPPO(_ForecastLossMixin, PPO):
                 entropy_losses.append(entropy_loss.item())
 
                 loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
-                with th.no_grad():  # FoRL: entropy of the executed head, for logging
-                    exec_entropies.append(executed_entropy(distribution, self.horizon).mean().item())
-                if self.lam > 0 and self.horizon > 1:  # FoRL: eq. 10
-                    lc_term, lc_value, per_k = self._lc_term(rollout_data, distribution)
-                    loss = loss + lc_term
-                    lc_losses.append(lc_value.item())
-                    lc_per_k.append(per_k)
+                loss = self._add_forecast_loss(loss, rollout_data, distribution, stats)  # FoRL: eq. 10
 
                 with th.no_grad():
                     log_ratio = log_prob - rollout_data.old_log_prob
@@ -182,7 +185,7 @@ class FoRLPPO(_ForecastLossMixin, PPO):
         self.logger.record("train/clip_range", clip_range)
         if self.clip_range_vf is not None:
             self.logger.record("train/clip_range_vf", clip_range_vf)
-        self._log_forecast(lc_losses, lc_per_k, exec_entropies)
+        self._log_forecast(stats)
 
 
 class FoRLA2C(_ForecastLossMixin, A2C):
@@ -195,7 +198,7 @@ class FoRLA2C(_ForecastLossMixin, A2C):
     def train(self) -> None:
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
-        lc_losses, lc_per_k, exec_entropies = [], [], []  # FoRL
+        stats = _new_stats()  # FoRL
         for rollout_data in self.rollout_buffer.get(batch_size=None):
             values, log_prob, entropy, distribution = self._evaluate(rollout_data, rollout_data.actions)  # FoRL
             values = values.flatten()
@@ -206,13 +209,7 @@ class FoRLA2C(_ForecastLossMixin, A2C):
             value_loss = F.mse_loss(rollout_data.returns, values)
             entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
             loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
-            with th.no_grad():
-                exec_entropies.append(executed_entropy(distribution, self.horizon).mean().item())
-            if self.lam > 0 and self.horizon > 1:  # FoRL: eq. 10
-                lc_term, lc_value, per_k = self._lc_term(rollout_data, distribution)
-                loss = loss + lc_term
-                lc_losses.append(lc_value.item())
-                lc_per_k.append(per_k)
+            loss = self._add_forecast_loss(loss, rollout_data, distribution, stats)  # FoRL: eq. 10
             self.policy.optimizer.zero_grad()
             loss.backward()
             th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
@@ -227,4 +224,4 @@ class FoRLA2C(_ForecastLossMixin, A2C):
         self.logger.record("train/value_loss", value_loss.item())
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
-        self._log_forecast(lc_losses, lc_per_k, exec_entropies)
+        self._log_forecast(stats)
