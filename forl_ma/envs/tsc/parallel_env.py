@@ -400,9 +400,12 @@ class TSCParallelEnv(ParallelEnv):
             self.agents = []
             self._close_sim()
             raise
-        except Exception:  # a listener or a TraCI call failed: leave no half-run SUMO behind
+        except Exception as exc:  # a listener or a TraCI call failed: leave no half-run SUMO behind
             self.agents = []
+            t = self.sim.time if self.sim is not None else float("nan")
             self._close_sim()
+            if type(exc).__name__ in ("FatalTraCIError", "TraCIException"):
+                raise SimulationError(f"SUMO died or raised at t={t:g} s: {exc}") from exc
             raise
         agents = list(self.agents)
         obs, rewards, infos = {}, {}, {}

@@ -17,6 +17,7 @@ from __future__ import annotations
 import itertools
 import os
 import shutil
+import signal
 import subprocess
 import weakref
 from collections.abc import Sequence
@@ -33,20 +34,47 @@ class SimulationError(RuntimeError):
 
 
 def sumo_binary(gui: bool = False) -> str:
-    """Path of ``sumo`` (or ``sumo-gui``) from ``$SUMO_HOME`` or the ``eclipse-sumo`` package."""
+    """Path of the real ``sumo`` (or ``sumo-gui``) executable.
+
+    Order: the ``eclipse-sumo`` wheel's ``bin/``, ``$SUMO_HOME/bin``, then ``PATH``. The wheel's
+    console script on ``PATH`` is a Python launcher that forks the binary, so SUMO would be a
+    grandchild: it is only the last resort (and :meth:`Simulation.close` also kills children).
+    """
     name = "sumo-gui" if gui else "sumo"
-    home = os.environ.get("SUMO_HOME")
-    if not home:
-        try:
-            from sumo import SUMO_HOME as home  # eclipse-sumo wheel
-        except ImportError:  # pragma: no cover - depends on install
-            home = None
-    if home and os.path.exists(os.path.join(home, "bin", name)):
-        return os.path.join(home, "bin", name)
+    homes = []
+    try:
+        from sumo import SUMO_HOME as wheel_home  # eclipse-sumo wheel
+
+        homes.append(wheel_home)
+    except ImportError:  # pragma: no cover - depends on install
+        pass
+    if os.environ.get("SUMO_HOME"):
+        homes.append(os.environ["SUMO_HOME"])
+    for home in homes:
+        path = os.path.join(home, "bin", name)
+        if os.path.isfile(path) and os.access(path, os.X_OK):
+            return path
     found = shutil.which(name)
     if found is None:
         raise SimulationError(f"cannot find the {name!r} binary: install eclipse-sumo or set SUMO_HOME")
     return found
+
+
+def _children(pid: int) -> list[int]:
+    """Direct children of ``pid`` (Linux ``/proc``; empty elsewhere)."""
+    out = []
+    try:
+        for entry in os.listdir("/proc"):
+            if entry.isdigit():
+                try:
+                    with open(f"/proc/{entry}/stat") as fh:
+                        if int(fh.read().rsplit(")", 1)[1].split()[1]) == pid:
+                            out.append(int(entry))
+                except (OSError, ValueError, IndexError):
+                    continue
+    except OSError:
+        pass
+    return out
 
 
 class Simulation:
@@ -161,11 +189,17 @@ class Simulation:
                 pass
         proc, self._process = self._process, None
         if proc is not None:
+            children = _children(proc.pid)
             try:
                 proc.wait(timeout=5)
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait(timeout=5)
+            for child in children:  # a launcher's SUMO child must not outlive it
+                try:
+                    os.kill(child, signal.SIGKILL)
+                except OSError:
+                    pass
 
     def __del__(self) -> None:  # last resort against orphan SUMO children
         try:
