@@ -102,8 +102,8 @@ def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0
     while env.agents:
         acts = {}
         for a in env.agents:
-            m = infos[a]["action_mask"]
-            acts[a] = int(rng.choice(np.flatnonzero(m)))
+            m = infos[a].get("action_mask")
+            acts[a] = int(rng.integers(env.action_space(a).n)) if m is None else int(rng.choice(np.flatnonzero(m)))
         obs, r, te, tr, infos = env.step(acts)
     el = time.perf_counter() - t0
     env.close()

@@ -60,8 +60,9 @@ def test_intersection_spaces_and_infos():
         obs, infos = env.reset(seed=0)
         assert env.observation_space("A0").contains(obs["A0"])
         info = infos["A0"]
-        for key in ["sim_time", "action_mask", "reward_terms", "metrics", "green_phase"]:
+        for key in ["sim_time", "reward_terms", "metrics", "green_phase"]:
             assert key in info
+        assert "action_mask" not in info  # default timings never forbid an action
         assert info["sim_time"] == 0.0
         steps = 0
         while env.agents:

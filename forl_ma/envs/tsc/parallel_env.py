@@ -10,7 +10,8 @@ and :mod:`~forl_ma.envs.tsc.metrics` for what the agents see and what is reporte
 ``infos[agent]`` at every step:
 
 - ``sim_time`` [s] of the decision, ``green_phase`` (index), ``in_transition`` (bool),
-  ``action_mask`` (``int8``, shape ``(n_green,)``), ``signal_state`` (SUMO state string);
+  ``signal_state`` (SUMO state string); ``action_mask`` (``int8``, shape ``(n_green,)``) only
+  when the timings can forbid actions (``min_green > 0`` or ``yellow + all_red > delta_t``);
 - ``reward_terms`` {``waiting`` [veh·s], ``braking`` [m/s²], ``co2`` [g]} (all ≤ 0);
 - ``incoming_halting``, ``incoming_vehicles`` (aligned with ``signal.incoming_lanes``),
   ``outgoing_vehicles`` (``signal.outgoing_lanes``) — used by scripted controllers;
@@ -202,6 +203,9 @@ class TSCParallelEnv(ParallelEnv):
         self.agents: list[str] = []
         self._obs_spaces = {a: self.observation_fn.space(s) for a, s in self.signals.items()}
         self._act_spaces = {a: spaces.Discrete(s.n_green) for a, s in self.signals.items()}
+        #: infos carry ``action_mask`` only when the timings can forbid an action (min_green > 0
+        #: or yellow + all-red > delta_t); with the defaults every action is always allowed.
+        self._masking = any(s.can_mask for s in self.signals.values())
         self._base_seed = int(seed)
         self._episode = 0
         self._sampler = LaneSampler(self.signals.values(), co2=co2)
@@ -431,11 +435,10 @@ class TSCParallelEnv(ParallelEnv):
     def _info(self, agent: str, m: SignalMeasurement, terms: dict | None) -> dict:
         sig = self.signals[agent]
         c = self._sampler.counters
-        return {
+        info = {
             "sim_time": float(m.now),
             "green_phase": int(sig.green),
             "in_transition": bool(sig.in_transition),
-            "action_mask": sig.action_mask(m.now),
             "signal_state": sig.state,
             "reward_terms": terms if terms is not None else {"waiting": 0.0, "braking": 0.0, "co2": 0.0},
             "incoming_halting": m.halting,
@@ -449,6 +452,9 @@ class TSCParallelEnv(ParallelEnv):
                 "running_mean_waiting_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
             },
         }
+        if self._masking:
+            info["action_mask"] = sig.action_mask(m.now)
+        return info
 
     def _finish_episode(self) -> None:
         teleports = self._sampler.counters.teleports

@@ -233,6 +233,11 @@ class TrafficSignal:
             self.sync_external(now)
 
     @property
+    def can_mask(self) -> bool:
+        """Whether :meth:`action_mask` can ever forbid an action under these timings."""
+        return self.min_green > 0 or self.yellow_time + self.all_red_time > self.delta_t
+
+    @property
     def in_transition(self) -> bool:
         """Whether a yellow/all-red transition is running (or starts now)."""
         return bool(self._pending)
