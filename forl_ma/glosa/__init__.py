@@ -4,11 +4,50 @@
   v_max [m/s], a_max [m/s²], horizon [s]) -> float [m/s]``: Algorithm 1 as a pure function.
 - :func:`min_arrival_time`: earliest arrival [s] under the acceleration limit (the feasibility
   test of earlier greens).
+- :class:`GlosaConfig` (:mod:`~forl_ma.glosa.config`): penetration, range, v_min/v_max/a_max,
+  T_act, reaction to wrong forecasts, publishers, delivery (latency, loss, horizon cap, τ).
+- :func:`attach_glosa` ``(env, config) -> GlosaSystem`` (:mod:`~forl_ma.glosa.attach`): the
+  channel (``env.forecast_channel``), the publishers of non-FoRL lights
+  (:mod:`~forl_ma.glosa.publishers`) and the :class:`GlosaFleet` (:mod:`~forl_ma.glosa.fleet`)
+  on a traffic env, through its step/reset hooks; metrics split by equipped / unequipped.
+- :class:`TrajectoryRecorder`, :func:`plot_time_space` (:mod:`~forl_ma.glosa.trajectories`):
+  Figure-5-style time-space plots.
 
-Timelines come from :mod:`forl_ma.channels.spat`. The fleet that applies the advice to
-equipped SUMO vehicles lives beside the traffic env (a later module of this package).
+Timelines come from :mod:`forl_ma.channels.spat`.
 """
 
 from forl_ma.glosa.advisory import STOPPED_SPEED, advisory, min_arrival_time
+from forl_ma.glosa.attach import GROUPS, GlosaSystem, attach_glosa
+from forl_ma.glosa.config import ON_WRONG, PUBLISHER_KINDS, GlosaConfig
+from forl_ma.glosa.fleet import RECEIVER_ID, GlosaFleet
+from forl_ma.glosa.publishers import (
+    CurrentActionPublisher,
+    FixedTimePublisher,
+    Publisher,
+    RecordingChannel,
+    SumoProgramPlan,
+    last_decision_time,
+)
+from forl_ma.glosa.trajectories import TrajectoryRecorder, plot_time_space
 
-__all__ = ["advisory", "min_arrival_time", "STOPPED_SPEED"]
+__all__ = [
+    "advisory",
+    "min_arrival_time",
+    "STOPPED_SPEED",
+    "GlosaConfig",
+    "PUBLISHER_KINDS",
+    "ON_WRONG",
+    "GlosaSystem",
+    "attach_glosa",
+    "GROUPS",
+    "GlosaFleet",
+    "RECEIVER_ID",
+    "RecordingChannel",
+    "Publisher",
+    "CurrentActionPublisher",
+    "FixedTimePublisher",
+    "SumoProgramPlan",
+    "last_decision_time",
+    "TrajectoryRecorder",
+    "plot_time_space",
+]

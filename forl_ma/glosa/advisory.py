@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["advisory", "min_arrival_time", "STOPPED_SPEED"]
+__all__ = ["advisory", "advisory_unchecked", "min_arrival_time", "STOPPED_SPEED"]
 
 #: Below this speed [m/s] a vehicle counts as stopped and gets no advice (Algorithm 1: v < 0.1).
 STOPPED_SPEED = 0.1
@@ -124,7 +124,18 @@ def advisory(
         raise ValueError(
             f"advisory: timeline values must be 0 (red/yellow) or 1 (green), got {np.unique(tl).tolist()}"
         )
-    T = int(tl.size)
+    return advisory_unchecked(v, d, tl.astype(np.int8).tolist(), v_min=v_min, v_max=v_max, a_max=a_max,
+                              horizon=horizon)
+
+
+def advisory_unchecked(speed: float, distance: float, timeline: list, *, v_min: float, v_max: float,
+                       a_max: float, horizon: float) -> float:
+    """:func:`advisory` without input validation, for the fleet's hot loop (one call per
+    equipped vehicle and second): ``timeline`` must be a list (or tuple) of 0/1 ints and the
+    numbers already valid (``speed, distance >= 0``, ``0 <= v_min <= v_max``, ``v_max,
+    a_max > 0``, ``horizon >= 0``). Same result as :func:`advisory` (Algorithm 1)."""
+    v, d, tl = speed, distance, timeline
+    T = len(tl)
 
     # 1. activation
     if v < STOPPED_SPEED:
@@ -137,9 +148,11 @@ def advisory(
     tau_min = min_arrival_time(v, d, v_max, a_max)
     j_lo = max(0, math.floor(tau_min))
     if j_lo < t_arr:
-        earlier = np.flatnonzero(tl[j_lo:t_arr] == 1)
-        if earlier.size:
-            j = j_lo + int(earlier[0])
+        try:
+            j = tl.index(1, j_lo, t_arr)
+        except ValueError:
+            j = None
+        if j is not None:
             tau = max(float(j), tau_min)
             if tau <= tau_min:
                 return v_max
@@ -147,8 +160,10 @@ def advisory(
 
     if tl[t_arr] == 0:
         # 3. arrival at red: next known green, else the end of the known red
-        later = np.flatnonzero(tl[t_arr + 1:] == 1)
-        j = t_arr + 1 + int(later[0]) if later.size else T
+        try:
+            j = tl.index(1, t_arr + 1)
+        except ValueError:
+            j = T
         return float(min(max(d / j, v_min), v_max))
     # 4. arrival at green
-    return min(v, v_max)
+    return float(min(v, v_max))

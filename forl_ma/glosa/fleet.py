@@ -1,0 +1,206 @@
+"""The GLOSA fleet: equipped SUMO vehicles applying Algorithm 1 each simulated second.
+
+Every simulated second (:meth:`GlosaFleet.step`, called from the env's step listener):
+
+1. vehicles that departed in that second are drawn equipped with probability
+   ``config.penetration`` (a generator seeded with ``[config.seed, episode]``); only equipped
+   vehicles are subscribed (speed, allowed speed), so unequipped ones cost nothing;
+2. per light, the timeline of what was *delivered* to the fleet is built once per second
+   (:class:`~forl_ma.channels.SignalView` for forecast messages, cached per ``now``;
+   :class:`~forl_ma.glosa.publishers.SumoProgramPlan` for a light SUMO runs);
+3. for each equipped vehicle whose next light (SUMO ``getNextTLS``: light, link index,
+   distance to the stop line [m]) is an advised light within ``config.range_m``, the advisory
+   :func:`forl_ma.glosa.advisory` (Algorithm 1) gives a target speed v̂ from the vehicle's
+   link timeline (``timeline.link(tlsIndex)``: (T,) int8, second 0 = [now, now + 1));
+4. v̂ below the vehicle's v_max is commanded with ``vehicle.setSpeed(vid, max(v̂, v −
+   decel_s2·1 s))`` — SUMO's speed mode is left at its default (31: safe speed, acceleration
+   and deceleration limits, right of way and red lights are all still respected, so advice can
+   only make a vehicle slower than its car-following model allows, never unsafe); v̂ = v_max,
+   leaving the range, passing the light, nothing delivered or a stopped vehicle release control
+   with ``setSpeed(vid, -1)``.
+
+Wrong forecasts: each second the state the light showed during the last second is compared
+with what the delivered timeline said for that second; a mismatch counts in
+``stats["wrong_forecast_s"]`` and, with ``on_wrong="release"``, that message is ignored (its
+vehicles released) until a newer one arrives.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import numpy as np
+from traci import constants as tc
+
+from forl_ma.channels import SignalProgram, SignalView, SpatTimeline, state_green
+from forl_ma.glosa.advisory import advisory_unchecked
+from forl_ma.glosa.config import GlosaConfig
+from forl_ma.glosa.publishers import SumoProgramPlan
+
+__all__ = ["GlosaFleet", "RECEIVER_ID"]
+
+#: Receiver id of the fleet on the channel.
+RECEIVER_ID = "glosa_fleet"
+_VARS = (tc.VAR_SPEED, tc.VAR_ALLOWED_SPEED)
+
+
+class GlosaFleet:
+    """Equipped vehicles of one simulation reading one channel.
+
+    Args:
+        config: the :class:`~forl_ma.glosa.config.GlosaConfig`.
+        signals: ``{tls_id: TrafficSignal}`` of the env (static description, ``green``).
+        channel: the channel forecasts arrive on (the fleet subscribes as :data:`RECEIVER_ID`
+            to the lights it advises for that have no ``plans`` entry).
+        lights: ids of the lights whose approaching vehicles are advised.
+        plans: ``{tls_id: SumoProgramPlan}`` for lights SUMO runs (read directly, no channel).
+        receiver: channel receiver id.
+    """
+
+    def __init__(self, config: GlosaConfig, signals: Mapping[str, Any], channel, lights, plans=None,
+                 receiver: str = RECEIVER_ID):
+        self.config = config
+        self.signals = dict(signals)
+        self.lights = tuple(lights)
+        self.plans: dict[str, SumoProgramPlan] = dict(plans or {})
+        self.channel = channel
+        self.receiver = receiver
+        self.views: dict[str, SignalView] = {}
+        for tls in self.lights:
+            if tls in self.plans:
+                continue
+            ts = self.signals[tls]
+            self.views[tls] = SignalView(SignalProgram(ts.green_phases, ts.yellow_time, ts.all_red_time,
+                                                       ts.delta_t, ts.link_lanes))
+        # an int previous green is exact only if a transition never spans a decision
+        self._exact_prev = {tls: ts.yellow_time + ts.all_red_time <= ts.delta_t for tls, ts in self.signals.items()}
+        if self.views:
+            channel.subscribe(receiver, senders=list(self.views))
+        self._light_set = frozenset(self.lights)
+        self.reset(0)
+
+    # ------------------------------------------------------------ episode
+    def reset(self, episode: int) -> None:
+        """Forget vehicles and deliveries (called at env reset, before any vehicle departs)."""
+        self._rng = np.random.default_rng([self.config.seed, int(episode)])
+        #: vehicle id → equipped? for every vehicle that departed this episode.
+        self.equipped: dict[str, bool] = {}
+        self._active: set[str] = set()  # equipped and still in the network
+        self._controlled: dict[str, float] = {}  # vehicle id → last commanded speed [m/s]
+        self._green_hist: dict[str, dict[float, int]] = {tls: {} for tls in self.views}
+        self._wrong: dict[str, Any] = {}  # tls → message found wrong (on_wrong="release")
+        self._prev_now: dict[str, tuple[float, np.ndarray]] = {}  # tls → (time, links[:, 0])
+        for view in self.views.values():
+            view.reset()
+        for plan in self.plans.values():
+            plan.reset()
+        #: counters of the episode: ``advised_vehicle_s`` (vehicle-seconds with a speed below
+        #: v_max commanded), ``released`` (control handed back), ``wrong_forecast_s``
+        #: (light-seconds whose delivered state was wrong), ``min_message_age_s`` (smallest
+        #: ``now - message.time`` of a message used; inf if none), ``equipped``/``departed``.
+        self.stats: dict[str, float] = {"advised_vehicle_s": 0, "released": 0, "wrong_forecast_s": 0,
+                                        "min_message_age_s": math.inf, "equipped": 0, "departed": 0}
+
+    @property
+    def controlled(self) -> dict[str, float]:
+        """Vehicles under speed advice now: id → commanded speed [m/s]."""
+        return dict(self._controlled)
+
+    # ------------------------------------------------------------ per second
+    def _timelines(self, conn, now: float) -> dict[str, SpatTimeline | None]:
+        out: dict[str, SpatTimeline | None] = {}
+        for tls, plan in self.plans.items():
+            out[tls] = plan.timeline(conn, now)
+        for tls, view in self.views.items():
+            hist = self._green_hist[tls]
+            msg = self.channel.latest(self.receiver, tls, now)
+            if msg is not None and msg is not view.message:
+                prev = hist.get(msg.time) if self._exact_prev[tls] else None
+                view.update(msg, previous_action=prev)
+            tl = view.timeline(now) if view.message is not None else None
+            # was the delivered state of the last second right?
+            shown = None
+            last = self._prev_now.get(tls)
+            if last is not None and last[0] == now - 1.0:
+                shown = state_green(conn.trafficlight.getRedYellowGreenState(tls))
+                if not np.array_equal(shown, last[1]):
+                    self.stats["wrong_forecast_s"] += 1
+                    if self.config.on_wrong == "release":
+                        self._wrong[tls] = view.message
+            if tl is not None and tl.horizon > 0:
+                self._prev_now[tls] = (now, tl.links[:, 0].copy())
+            else:
+                self._prev_now.pop(tls, None)
+            if tl is not None and self._wrong.get(tls) is view.message:
+                tl = None
+            if tl is not None and tl.horizon > 0:
+                self.stats["min_message_age_s"] = min(self.stats["min_message_age_s"], now - view.message.time)
+            out[tls] = tl
+        return out
+
+    def _release(self, vehicle, vid: str) -> None:
+        if self._controlled.pop(vid, None) is not None:
+            try:
+                vehicle.setSpeed(vid, -1.0)
+            except Exception:  # the vehicle left in this very second
+                pass
+            self.stats["released"] += 1
+
+    def step(self, env) -> None:
+        """Advise equipped vehicles at the env's current second (the env's step listener)."""
+        conn, now = env.conn, float(env.sim_time)
+        vehicle, cfg = conn.vehicle, self.config
+        for vid in conn.simulation.getArrivedIDList():
+            self._active.discard(vid)
+            self._controlled.pop(vid, None)
+        p = cfg.penetration
+        for vid in conn.simulation.getDepartedIDList():
+            eq = bool(self._rng.random() < p)
+            self.equipped[vid] = eq
+            self.stats["departed"] += 1
+            if eq:
+                self.stats["equipped"] += 1
+                vehicle.subscribe(vid, _VARS)
+                self._active.add(vid)
+        for tls, hist in self._green_hist.items():
+            hist[now] = int(self.signals[tls].green)  # green before the decision at `now`
+            if len(hist) > 16:
+                del hist[min(hist)]
+        if not self._active:
+            return
+        timelines = self._timelines(conn, now)
+        results = vehicle.getAllSubscriptionResults()
+        rng_m, v_min, a_max, horizon, decel = cfg.range_m, cfg.v_min, cfg.a_max, cfg.horizon_s, cfg.decel_s2
+        links: dict[tuple[str, int], list] = {}  # (tls, link) → timeline as a list, once per second
+        for vid in self._active:
+            res = results.get(vid)
+            if res is None:  # teleporting or just gone
+                continue
+            nxt = vehicle.getNextTLS(vid)
+            if not nxt:
+                self._release(vehicle, vid)
+                continue
+            tls, idx, dist, _state = nxt[0]
+            tl = timelines.get(tls) if tls in self._light_set else None
+            if tl is None or dist > rng_m or tl.horizon == 0 or idx >= tl.n_links:
+                self._release(vehicle, vid)
+                continue
+            v = float(res[tc.VAR_SPEED])
+            vmax = float(cfg.v_max) if cfg.v_max is not None else float(res[tc.VAR_ALLOWED_SPEED])
+            if vmax <= 0.0:
+                self._release(vehicle, vid)
+                continue
+            key = (tls, idx)
+            link_tl = links.get(key)
+            if link_tl is None:
+                link_tl = links[key] = tl.links[idx].tolist()
+            target = advisory_unchecked(max(0.0, v), max(0.0, float(dist)), link_tl, v_min=min(v_min, vmax),
+                                        v_max=vmax, a_max=a_max, horizon=horizon)
+            if target >= vmax - 1e-6:
+                self._release(vehicle, vid)
+                continue
+            cmd = max(target, v - decel)
+            vehicle.setSpeed(vid, cmd)
+            self._controlled[vid] = cmd
+            self.stats["advised_vehicle_s"] += 1
