@@ -175,6 +175,16 @@ def main(argv=None) -> int:
     print(f"dataset sizes train/val/test = {sizes}; Transformer max {args.epochs} epochs, patience {args.patience}; "
           f"{seconds / 60:.1f} min")
     print(format_table(rows))
+    for r in rows:
+        vl = r.get("variable_length")
+        if vl:
+            print(f"variable-length forecast (Fig. 4b) of {r['label']}: accuracy % / kept % per h")
+            for tau in vl["thresholds"]:
+                acc = vl["accuracy"][tau]
+                cells = "  ".join(
+                    f"h={h}: {'  -  ' if acc[h] != acc[h] else f'{100 * acc[h]:5.1f}'}/{100 * vl['retention'][tau][h]:5.1f}"
+                    for h in vl["horizons"])
+                print(f"  tau={tau:<5} {cells}")
     if "claim_SAP5_forl_gt_ppo" in extra:
         c = extra["claim_SAP5_forl_gt_ppo"]
         print(f"claim SAP(5) FoRL > PPO: FoRL {100 * c['forl']:.1f}% vs PPO {100 * c['ppo']:.1f}% -> "
