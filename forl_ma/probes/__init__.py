@@ -33,6 +33,7 @@ __all__ = [
     "record_dataset", "record_split",
     "SAP", "WMU", "TransformerConfig", "lipschitz_proxy", "state_visitation_test", "nearest_neighbours",
     "ProbeConfig", "probe_agent", "probe_dataset", "format_table", "write_report",
+    "ControllerPolicy", "load_target", "ProbeTarget", "probe_target",
 ]
 
 _LAZY = {
@@ -46,6 +47,8 @@ _LAZY = {
     "state_visitation_test": "state_visitation", "nearest_neighbours": "state_visitation",
     "ProbeConfig": "report", "probe_agent": "report", "probe_dataset": "report",
     "format_table": "report", "write_report": "report",
+    "ControllerPolicy": "policies", "load_target": "loading", "ProbeTarget": "loading",
+    "probe_target": "pipeline",
 }
 
 
