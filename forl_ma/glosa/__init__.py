@@ -10,6 +10,8 @@
   channel (``env.forecast_channel``), the publishers of non-FoRL lights
   (:mod:`~forl_ma.glosa.publishers`) and the :class:`GlosaFleet` (:mod:`~forl_ma.glosa.fleet`)
   on a traffic env, through its step/reset hooks; metrics split by equipped / unequipped.
+- :class:`GlosaEnvFactory` (:mod:`~forl_ma.glosa.factory`): picklable env builder with GLOSA
+  (and the FoRL wrapper publishing into its channel) for worker processes.
 - :class:`TrajectoryRecorder`, :func:`plot_time_space` (:mod:`~forl_ma.glosa.trajectories`):
   Figure-5-style time-space plots.
 
@@ -18,6 +20,7 @@ Timelines come from :mod:`forl_ma.channels.spat`.
 
 from forl_ma.glosa.advisory import STOPPED_SPEED, advisory, min_arrival_time
 from forl_ma.glosa.attach import GROUPS, GlosaSystem, attach_glosa
+from forl_ma.glosa.factory import GlosaEnvFactory
 from forl_ma.glosa.config import ON_WRONG, PUBLISHER_KINDS, GlosaConfig
 from forl_ma.glosa.fleet import RECEIVER_ID, GlosaFleet
 from forl_ma.glosa.publishers import (
@@ -39,6 +42,7 @@ __all__ = [
     "ON_WRONG",
     "GlosaSystem",
     "attach_glosa",
+    "GlosaEnvFactory",
     "GROUPS",
     "GlosaFleet",
     "RECEIVER_ID",

@@ -97,7 +97,7 @@ class GlosaSystem:
     # ------------------------------------------------------------ hooks
     def _on_reset(self, env) -> None:
         self.channel.reset(seed=self.config.seed + self.episode)
-        self.fleet.reset(self.episode)
+        self.fleet.reset(self.episode, now=float(env.sim_time))
         for pub in self.publishers.values():
             pub.reset()
         self.episode += 1

@@ -81,8 +81,10 @@ class GlosaFleet:
         self.reset(0)
 
     # ------------------------------------------------------------ episode
-    def reset(self, episode: int) -> None:
-        """Forget vehicles and deliveries (called at env reset, before any vehicle departs)."""
+    def reset(self, episode: int, now: float | None = None) -> None:
+        """Forget vehicles and deliveries (called at env reset, before any vehicle departs).
+        With ``now`` [s] (the reset time, signals bound), the greens shown then are noted as
+        the state before a first decision at ``now``."""
         self._rng = np.random.default_rng([self.config.seed, int(episode)])
         #: vehicle id → equipped? for every vehicle that departed this episode.
         self.equipped: dict[str, bool] = {}
@@ -101,6 +103,14 @@ class GlosaFleet:
         #: ``now - message.time`` of a message used; inf if none), ``equipped``/``departed``.
         self.stats: dict[str, float] = {"advised_vehicle_s": 0, "released": 0, "wrong_forecast_s": 0,
                                         "min_message_age_s": math.inf, "equipped": 0, "departed": 0}
+        if now is not None:
+            self._note_greens(float(now))
+
+    def _note_greens(self, now: float) -> None:
+        for tls, hist in self._green_hist.items():
+            hist[now] = int(self.signals[tls].green)  # green before the decision at `now`
+            if len(hist) > 16:
+                del hist[min(hist)]
 
     @property
     def controlled(self) -> dict[str, float]:
@@ -163,10 +173,7 @@ class GlosaFleet:
                 self.stats["equipped"] += 1
                 vehicle.subscribe(vid, _VARS)
                 self._active.add(vid)
-        for tls, hist in self._green_hist.items():
-            hist[now] = int(self.signals[tls].green)  # green before the decision at `now`
-            if len(hist) > 16:
-                del hist[min(hist)]
+        self._note_greens(now)
         if not self._active:
             return
         timelines = self._timelines(conn, now)
