@@ -16,8 +16,9 @@ Random actions, 3 s decisions, on sumo-rl's ``single-intersection`` network and 
 
 Every measurement runs in a fresh subprocess (libsumo: one simulation per process); the
 configurations are interleaved over ``--rounds`` rounds and the median is reported, with
-the two ratios ours / sumo_rl and bare / ours. Then ``grid_v0`` (4 lights) and aggregate
-throughput of 1, 2 and 4 worker processes each running its own ``intersection_v0``.
+the two ratios ours / sumo_rl and bare / ours. Also ``grid_v0`` (4 lights, its own demand)
+and the aggregate throughput of 1, 2 and 4 concurrent worker processes each running ``ours``
+(wall time incl. interpreter start and SUMO load; bounded by the machine's cores).
 
 sumo-rl is installed only for this benchmark, with ``pip install --no-deps --target``
 into ``--sumo-rl-dir`` (default ``~/.cache/forl_ma/sumo_rl``); it is never a dependency.
@@ -144,6 +145,8 @@ def worker_main(argv: list[str]) -> None:
         v = run_bare(net, rou, seconds, True)
     elif kind == "ours":
         v = run_ours(net, rou, seconds, "all")
+    elif kind == "ours_workers":
+        v = run_ours(net, rou, seconds, "all")
     elif kind == "ours_no_co2":
         v = run_ours(net, rou, seconds, "none")
     elif kind == "sumo_rl":
@@ -199,8 +202,8 @@ def main() -> None:
     workers = {}
     if not args.skip_workers:
         for n in (1, 2, 4):
-            workers[n] = measure("intersection_v0", args.seconds, net, rou, srl, n_procs=n)
-            rows.append({"config": f"intersection_v0 x{n} workers (aggregate, incl. start-up)",
+            workers[n] = measure("ours_workers", args.seconds, net, rou, srl, n_procs=n)
+            rows.append({"config": f"ours x{n} worker processes (aggregate, incl. start-up)",
                          "median_sim_s_per_wall_s": round(workers[n], 1), "samples": ""})
     ratios = {
         "ours / sumo_rl": med["ours"] / med["sumo_rl"],

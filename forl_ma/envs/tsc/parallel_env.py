@@ -64,6 +64,8 @@ class TSCParallelEnv(ParallelEnv):
     seed:
         SUMO ``--seed`` of the first episode; later episodes use ``seed + k`` unless
         ``reset(seed=...)`` is given. Same seed → identical observations and rewards.
+    begin_seconds:
+        SUMO ``--begin`` [s] (e.g. 25200 for RESCO's cologne maps whose routes start at 7:00).
     episode_seconds:
         Simulated seconds per episode (truncation), after ``warmup_seconds``.
     delta_t, yellow_time, all_red_time, min_green:
@@ -116,6 +118,7 @@ class TSCParallelEnv(ParallelEnv):
         *,
         demand: DemandSpec | None = None,
         seed: int = 0,
+        begin_seconds: int = 0,
         episode_seconds: int = 3600,
         warmup_seconds: int = 0,
         delta_t: int = 3,
@@ -153,6 +156,9 @@ class TSCParallelEnv(ParallelEnv):
         self.backend = backend
         self.net_file = os.path.abspath(os.fspath(net_file))
         self.episode_seconds = int(episode_seconds)
+        if int(begin_seconds) != begin_seconds or begin_seconds < 0:
+            raise ValueError(f"begin_seconds must be a non-negative integer, got {begin_seconds!r}")
+        self.begin_seconds = int(begin_seconds)
         self.warmup_seconds = int(warmup_seconds)
         self.delta_t = int(delta_t)
         self.co2 = co2
@@ -263,7 +269,7 @@ class TSCParallelEnv(ParallelEnv):
     def _write_demand(self) -> None:
         self.route_file = os.path.join(self._workdir(), "demand.rou.xml")
         write_route_file(self.net_file, self.route_file, self._demand,
-                         end_s=float(self.warmup_seconds + self.episode_seconds))
+                         end_s=float(self.begin_seconds + self.warmup_seconds + self.episode_seconds))
 
     def _ensure_files(self) -> None:
         """Re-create generated files if :meth:`close` removed them (reset after close)."""
@@ -296,7 +302,7 @@ class TSCParallelEnv(ParallelEnv):
         self._tripinfo = os.path.join(self._workdir(), f"tripinfo_{self._episode}.xml")
         args = ["-n", self.net_file, "-r", self.route_file, "--seed", str(seed),
                 "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
-                "--time-to-teleport", str(self.time_to_teleport), "--begin", "0"]
+                "--time-to-teleport", str(self.time_to_teleport), "--begin", str(self.begin_seconds)]
         if self.vehicle_records_enabled:
             args += ["--tripinfo-output", self._tripinfo, "--tripinfo-output.write-unfinished", "true"]
         if self.additional_files:
