@@ -299,7 +299,8 @@ class TSCParallelEnv(ParallelEnv):
         return path
 
     def _sumo_cmd(self, seed: int) -> list[str]:
-        self._tripinfo = os.path.join(self._workdir(), f"tripinfo_{self._episode}.xml")
+        # one file, overwritten by every episode's SUMO (parsed when the episode ends)
+        self._tripinfo = os.path.join(self._workdir(), "tripinfo.xml")
         args = ["-n", self.net_file, "-r", self.route_file, "--seed", str(seed),
                 "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
                 "--time-to-teleport", str(self.time_to_teleport), "--begin", str(self.begin_seconds)]
@@ -468,6 +469,10 @@ class TSCParallelEnv(ParallelEnv):
         self._close_sim()  # flushes tripinfo (write-unfinished) to disk
         if self.vehicle_records_enabled:
             self.vehicle_records = parse_tripinfo(self._tripinfo)
+            try:
+                os.remove(self._tripinfo)
+            except OSError:
+                pass
             self.episode_metrics = summarize(self.vehicle_records, teleports=teleports)
         else:
             self.episode_metrics = {
