@@ -175,3 +175,23 @@ def test_bad_construction_raises_clear_errors():
                           ({"horizon": 2, "channel": object()}, "publish")]:
         with pytest.raises((ValueError, TypeError), match=match):
             FoRLWrapper(ToyEnv(), **kwargs)
+
+
+def test_forecast_probabilities_travel_with_the_next_message_only():
+    published = []
+
+    class Recorder:
+        def publish(self, message):
+            published.append(message)
+
+    env = FoRLWrapper(ToyEnv(length=5, agents=("d",)), horizon=3, channel=Recorder())
+    env.reset()
+    env.set_forecast_probabilities("d", [0.9, 0.6, 0.3])
+    env.step({"d": np.array([1, 1, 1])})
+    env.step({"d": np.array([1, 1, 1])})
+    np.testing.assert_allclose(published[0].probabilities, [0.9, 0.6, 0.3])
+    assert published[1].probabilities is None
+    with pytest.raises(ValueError, match=r"in \[0, 1\]"):
+        env.set_forecast_probabilities("d", [0.5, 1.5, 0.1])
+    with pytest.raises(KeyError, match="not a FoRL agent"):
+        env.set_forecast_probabilities("zz", [0.5, 0.5, 0.5])

@@ -149,3 +149,26 @@ def test_cli_finetune_continues_from_a_run(tmp_path):
     assert cfg["init_from"] == str(base) and cfg["timesteps"] == 128
     status = json.loads((ft / "run.json").read_text())
     assert status["timesteps"] >= 256  # continued counting from the base run
+
+
+def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path):
+    from forl_ma.agents import FoRLWrapper
+    from forl_ma.agents.evaluation import announced_probabilities
+    from forl_ma.envs import make_parallel_env
+
+    cfg = TrainConfig(method="rc", horizon=3, timesteps=128, n_envs=1, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=1))
+    run = train(cfg, tmp_path / "p", print_every_s=None)
+    _, model = load_run(run)
+    published = []
+
+    class Recorder:
+        def publish(self, message):
+            published.append(message)
+
+    env_fn = lambda: FoRLWrapper(make_parallel_env("lunarlander_v0"), horizon=3, channel=Recorder())
+    evaluate_policy(model, env_fn, episodes=1)
+    assert published and all(m.probabilities is not None and m.probabilities.shape == (3,) for m in published)
+    obs = np.zeros((2, 8 + 2 * 4), np.float32)
+    acts, _ = model.predict(obs, deterministic=True)
+    probs = announced_probabilities(model, obs, acts)
+    assert probs.shape == (2, 3) and np.all(probs >= 0.25 - 1e-6)  # the mode of 4 choices has p ≥ 1/4

@@ -14,6 +14,26 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 
+def announced_probabilities(model: Any, obs_batch: np.ndarray, actions: np.ndarray) -> np.ndarray | None:
+    """The policy's probability of each announced discrete action, shape (B, L); None when the
+    model has no categorical heads (continuous actions, scripted controllers)."""
+    policy = getattr(model, "policy", None)
+    if policy is None or actions.ndim != 2:
+        return None
+    import torch as th
+
+    from forl_ma.agents.loss_conditioning import forecast_logits
+
+    with th.no_grad():
+        obs_t, _ = policy.obs_to_tensor(obs_batch)
+        dist = policy.get_distribution(obs_t)
+        if not hasattr(dist, "distribution") or isinstance(dist.distribution, th.distributions.Normal):
+            return None
+        probs = th.softmax(forecast_logits(dist, actions.shape[1]), dim=-1)  # (B, L, n)
+        chosen = th.as_tensor(actions, dtype=th.long).unsqueeze(-1)
+        return probs.gather(-1, chosen).squeeze(-1).cpu().numpy()
+
+
 def evaluate_policy(
     model: Any,
     env_fn: Callable[[], ParallelEnv],
@@ -48,6 +68,11 @@ def evaluate_policy(
                 agents = list(env.agents)
                 batch = np.stack([np.asarray(obs[a]) for a in agents])
                 actions, _ = model.predict(batch, deterministic=deterministic)
+                if hasattr(env, "set_forecast_probabilities") and getattr(env, "channel", None) is not None:
+                    probs = announced_probabilities(model, batch, actions)
+                    for i, a in enumerate(agents):
+                        if probs is not None and a in env.forl_agents:
+                            env.set_forecast_probabilities(a, probs[i])
                 obs, rewards, _, _, infos = env.step({a: actions[i] for i, a in enumerate(agents)})
                 steps += 1
                 for a in agents:

@@ -50,6 +50,7 @@ class _AgentState:
         self.flat_box_obs = isinstance(obs_space, spaces.Box) and len(obs_space.shape) == 1
         self.ledger = ForecastLedger(wrapper.horizon, wrapper.kappa, wrapper.beta, primitive.discrete)
         self.last_time: float | None = None
+        self.next_probabilities: np.ndarray | None = None
 
 
 class FoRLWrapper(BaseParallelWrapper):
@@ -227,11 +228,24 @@ class FoRLWrapper(BaseParallelWrapper):
         fb = encode_feedback(forecasts, st.primitive, self.horizon)
         return np.concatenate([flat, fb.astype(st.observation_space.dtype, copy=False)])
 
+    def set_forecast_probabilities(self, agent: str, probabilities: np.ndarray) -> None:
+        """Attach the policy's probability of each announced action (shape (L,), in [0, 1]) to
+        ``agent``'s *next* published message (used by confidence filters); cleared after it."""
+        if agent not in self._state:
+            raise KeyError(f"{agent!r} is not a FoRL agent of this wrapper; FoRL agents: {list(self.forl_agents)}")
+        probs = np.asarray(probabilities, dtype=np.float64).reshape(-1)
+        if probs.shape != (self.horizon,) or not np.all((probs >= 0) & (probs <= 1)):
+            raise ValueError(f"probabilities for {agent!r} must be {self.horizon} values in [0, 1], got {probabilities!r}")
+        self._state[agent].next_probabilities = probs
+
     def _publish(self, agent: str, st: _AgentState, full: np.ndarray) -> None:
         from forl_ma.channels import Forecast  # the channel package is optional at import time
 
         time = st.last_time if st.last_time is not None else self._step_index * self.step_length
-        self.channel.publish(Forecast(sender=agent, time=time, step_length=self.step_length, actions=full))
+        probs, st.next_probabilities = st.next_probabilities, None
+        self.channel.publish(
+            Forecast(sender=agent, time=time, step_length=self.step_length, actions=full, probabilities=probs)
+        )
 
 
 def _sim_time(info: dict | None) -> float | None:
