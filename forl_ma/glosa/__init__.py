@@ -31,7 +31,7 @@ from forl_ma.glosa.publishers import (
     SumoProgramPlan,
     last_decision_time,
 )
-from forl_ma.glosa.trajectories import TrajectoryRecorder, plot_time_space
+from forl_ma.glosa.trajectories import TrajectoryRecorder, approach_links, plot_time_space
 
 __all__ = [
     "advisory",
@@ -54,4 +54,5 @@ __all__ = [
     "last_decision_time",
     "TrajectoryRecorder",
     "plot_time_space",
+    "approach_links",
 ]

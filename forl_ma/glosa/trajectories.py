@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from traci import constants as tc
 
-__all__ = ["TrajectoryRecorder", "plot_time_space"]
+__all__ = ["TrajectoryRecorder", "plot_time_space", "approach_links"]
 
 
 class TrajectoryRecorder:
@@ -49,15 +49,25 @@ class TrajectoryRecorder:
             self.rows.append((now, vid, int(idx), float(dist), float(veh.getSpeed(vid)), bool(equipped.get(vid, False))))
         self.states.append((now, conn.trafficlight.getRedYellowGreenState(self.tls_id)))
 
-    def link_rows(self, link_index: int) -> list[tuple]:
-        return [r for r in self.rows if r[2] == link_index]
+    def link_rows(self, links) -> list[tuple]:
+        """Rows of vehicles heading for link index ``links`` (an int or a collection)."""
+        links = {links} if isinstance(links, (int, np.integer)) else set(links)
+        return [r for r in self.rows if r[2] in links]
 
 
-def plot_time_space(recorders: dict[str, TrajectoryRecorder], path: str, link_index: int,
-                    t_window: tuple[float, float] | None = None, title: str = "") -> str:
-    """One panel per recorder: distance to the stop line [m] over time [s], points coloured
-    by speed [m/s] (equipped vehicles as solid lines' markers ``o``, unequipped ``x``), and the
-    state of link ``link_index`` drawn at distance 0 (green / red, yellow as orange).
+def approach_links(link_lanes, approach: str) -> list[int]:
+    """Link indices whose incoming lane lies on edge ``approach`` (lane ids ``edge_k``)."""
+    return [i for i, lane in enumerate(link_lanes) if lane is not None and lane.rsplit("_", 1)[0] == approach]
+
+
+def plot_time_space(recorders: dict[str, TrajectoryRecorder], path: str, link_index,
+                    t_window: tuple[float, float] | None = None, title: str = "",
+                    signal_link: int | None = None) -> str:
+    """One panel per recorder: distance to the stop line [m] over time [s] of the vehicles
+    heading for ``link_index`` (an int, or a collection such as every link of one approach),
+    points coloured by speed [m/s] (equipped vehicles ``o``, unequipped ``x``), and the state
+    of ``signal_link`` (default: ``link_index`` or its first entry) drawn at distance 0
+    (green / red, yellow as orange).
 
     Writes ``path`` (PNG; written to a temporary name and renamed) and returns it.
     """
@@ -68,6 +78,8 @@ def plot_time_space(recorders: dict[str, TrajectoryRecorder], path: str, link_in
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if signal_link is None:
+        signal_link = int(link_index) if isinstance(link_index, (int, np.integer)) else int(sorted(link_index)[0])
     n = len(recorders)
     fig, axes = plt.subplots(1, n, figsize=(5.0 * n, 4.0), sharey=True, squeeze=False)
     sc = None
@@ -87,7 +99,7 @@ def plot_time_space(recorders: dict[str, TrajectoryRecorder], path: str, link_in
         for t_end, state in rec.states:
             if t_window is not None and not (t_window[0] <= t_end <= t_window[1]):
                 continue
-            ch = state[link_index] if link_index < len(state) else "r"
+            ch = state[signal_link] if signal_link < len(state) else "r"
             ax.plot([t_end - 1.0, t_end], [0, 0], color=colours.get(ch, "grey"), linewidth=6, solid_capstyle="butt")
         ax.set_title(name)
         ax.set_xlabel("time [s]")
