@@ -144,6 +144,9 @@ def _atomic_write_bytes(path: Path, writer) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             writer(fh)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual file mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
