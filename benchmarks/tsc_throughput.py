@@ -11,6 +11,8 @@ Random actions, 3 s decisions, on sumo-rl's ``single-intersection`` network and 
 - ``ours``          ``tsc_v0`` with defaults (``co2="all"``: network CO2 every second) but
                     yellow 2 s / min green 5 s / no teleports, to match sumo-rl's dynamics;
 - ``ours_no_co2``   the same with ``co2="none"`` (no emission model: like sumo-rl's default);
+- ``ours_lean``     ``co2="none", vehicle_records=False`` (no CO2, no tripinfo device: the same
+                    simulation work as sumo-rl, which computes neither);
 - ``sumo_rl``       ``sumo_rl.SumoEnvironment(single_agent=True, delta_time=3)`` as a new user
                     gets it (TraCI); ``sumo_rl_libsumo`` the same with ``LIBSUMO_AS_TRACI=1``.
 
@@ -40,6 +42,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_SRL_DIR = os.path.expanduser("~/.cache/forl_ma/sumo_rl")
+GRID_SECONDS = 900  # grid_v0 under random actions jams (slow SUMO): a shorter run suffices
 
 
 def ensure_sumo_rl(target: str) -> str:
@@ -86,7 +89,7 @@ def run_bare(net: str, rou: str, seconds: int, random_control: bool) -> float:
     return seconds / el
 
 
-def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0") -> float:
+def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0", records: bool = True) -> float:
     import numpy as np
 
     sys.path.insert(0, ROOT)
@@ -94,7 +97,8 @@ def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0
 
     if env_name == "tsc_v0":
         env = registry.make_parallel_env("tsc_v0", net_file=net, route_file=rou, episode_seconds=seconds,
-                                         yellow_time=2, min_green=5, time_to_teleport=-1, co2=co2)
+                                         yellow_time=2, min_green=5, time_to_teleport=-1, co2=co2,
+                                         vehicle_records=records)
     else:
         env = registry.make_parallel_env(env_name, episode_seconds=seconds, co2=co2)
     obs, infos = env.reset(seed=0)
@@ -145,6 +149,8 @@ def worker_main(argv: list[str]) -> None:
         v = run_bare(net, rou, seconds, True)
     elif kind == "ours":
         v = run_ours(net, rou, seconds, "all")
+    elif kind == "ours_lean":
+        v = run_ours(net, rou, seconds, "none", records=False)
     elif kind == "ours_workers":
         v = run_ours(net, rou, seconds, "all")
     elif kind == "ours_no_co2":
@@ -154,7 +160,7 @@ def worker_main(argv: list[str]) -> None:
     elif kind == "sumo_rl_libsumo":
         v = run_sumo_rl(net, rou, seconds, srl, True)
     elif kind in ("grid_v0", "intersection_v0", "arterial_v0"):
-        v = run_ours("", "", seconds, "all", env_name=kind)
+        v = run_ours("", "", min(seconds, GRID_SECONDS), "all", env_name=kind)
     else:
         raise SystemExit(f"unknown kind {kind}")
     print(json.dumps({"sim_s_per_wall_s": v}))
@@ -190,7 +196,8 @@ def main() -> None:
 
     srl = ensure_sumo_rl(args.sumo_rl_dir)
     net, rou = nets(srl)
-    kinds = ["bare_static", "bare_random", "ours", "ours_no_co2", "sumo_rl", "sumo_rl_libsumo", "grid_v0"]
+    kinds = ["bare_static", "bare_random", "ours", "ours_no_co2", "ours_lean", "sumo_rl", "sumo_rl_libsumo",
+             "grid_v0"]
     samples: dict[str, list[float]] = {k: [] for k in kinds}
     for r in range(args.rounds):
         for k in kinds:
@@ -205,19 +212,16 @@ def main() -> None:
             workers[n] = measure("ours_workers", args.seconds, net, rou, srl, n_procs=n)
             rows.append({"config": f"ours x{n} worker processes (aggregate, incl. start-up)",
                          "median_sim_s_per_wall_s": round(workers[n], 1), "samples": ""})
-    ratios = {
-        "ours / sumo_rl": med["ours"] / med["sumo_rl"],
-        "ours_no_co2 / sumo_rl": med["ours_no_co2"] / med["sumo_rl"],
-        "ours / sumo_rl_libsumo": med["ours"] / med["sumo_rl_libsumo"],
-        "bare_static / ours": med["bare_static"] / med["ours"],
-        "bare_random / ours": med["bare_random"] / med["ours"],
-        "bare_random / ours_no_co2": med["bare_random"] / med["ours_no_co2"],
-    }
+    pairs = [("ours", "sumo_rl"), ("ours_lean", "sumo_rl"), ("ours", "sumo_rl_libsumo"),
+             ("ours_lean", "sumo_rl_libsumo"), ("bare_static", "ours"), ("bare_random", "ours"),
+             ("bare_random", "ours_no_co2"), ("bare_random", "ours_lean"), ("bare_static", "ours_lean")]
+    # ratios paired within each round (the machine's load drifts between rounds), then median
+    ratios = {f"{a} / {b}": statistics.median(x / y for x, y in zip(samples[a], samples[b])) for a, b in pairs}
     print(f"\nsingle-intersection (sumo-rl), {args.seconds} s, 3 s decisions, random actions, cpu={os.cpu_count()}")
     print(f"{'config':58s} {'sim-s/wall-s':>12s}  samples")
     for row in rows:
         print(f"{row['config']:58s} {row['median_sim_s_per_wall_s']:12.0f}  {row['samples']}")
-    print()
+    print("\nratios (paired per round, median):")
     for k, v in ratios.items():
         print(f"{k:30s} {v:6.2f}x")
     os.makedirs(args.out, exist_ok=True)

@@ -81,9 +81,15 @@ class LaneSampler:
         self.counters = NetworkCounters()
         self.conn = None
 
-    def bind(self, conn) -> None:
-        """Subscribe on a freshly started simulation and zero all accumulators."""
+    def bind(self, conn, fast=None) -> None:
+        """Subscribe on a freshly started simulation and zero all accumulators.
+
+        ``fast`` is the simulation's :class:`~forl_ma.envs.tsc.simulation.FastAPI`.
+        """
+        from forl_ma.envs.tsc.simulation import FastAPI
+
         self.conn = conn
+        self.fast = fast if fast is not None else FastAPI(conn)
         own = (_HALT,) if self.co2 == "none" else (_HALT, _CO2)
         for ln in self.lanes:
             conn.lane.subscribe(ln, own)
@@ -99,7 +105,7 @@ class LaneSampler:
 
     def sample(self) -> None:
         """Read this second's subscriptions (call once after every simulated second)."""
-        res = self.conn.lane.getAllSubscriptionResults()
+        res = self.fast.lane_subscription_results()
         halt, wait, co2, idx = self._halt_now, self._wait, self._co2, self._index
         total_h = total_e = other_e = 0.0
         if self.co2 == "none":
@@ -113,8 +119,8 @@ class LaneSampler:
         else:
             for ln, vals in res.items():
                 i = idx.get(ln)
-                if i is None:
-                    other_e += vals[_CO2]
+                if i is None:  # another lane of the network (co2="all") or a listener's subscription
+                    other_e += vals.get(_CO2, 0.0)
                     continue
                 h = vals[_HALT]
                 e = vals[_CO2]
@@ -132,14 +138,14 @@ class LaneSampler:
     def measure(self) -> dict[str, SignalMeasurement]:
         """Per-signal measurement at a decision instant; resets the interval accumulators."""
         conn = self.conn
-        lane_api, veh_api = conn.lane, conn.vehicle
         now = float(conn.simulation.getTime())
         c, get_stat = self.counters, conn.simulation.getParameter
         c.departed = int(get_stat("", "stats.vehicles.inserted"))
         c.arrived = c.departed - int(get_stat("", "stats.vehicles.running"))
         c.teleports = int(get_stat("", "stats.teleports.total"))
-        get_ids, get_pos, get_acc = lane_api.getLastStepVehicleIDs, veh_api.getLanePosition, veh_api.getAcceleration
-        get_num = lane_api.getLastStepVehicleNumber
+        fast = self.fast
+        get_ids, get_pos, get_acc = fast.lane_vehicle_ids, fast.vehicle_lane_position, fast.vehicle_acceleration
+        get_num = fast.lane_vehicle_number
         halt_now, wait, co2 = np.array(self._halt_now), np.array(self._wait), np.array(self._co2)
         out: dict[str, SignalMeasurement] = {}
         for s, ix, lengths in zip(self.signals, self._sig_idx, self._lengths):
@@ -149,9 +155,9 @@ class LaneSampler:
                 n = len(ids)
                 counts.append(n)
                 if n:
-                    lane_of.extend([k] * n)
-                    pos.extend([get_pos(v) for v in ids])
-                    acc.extend([get_acc(v) for v in ids])
+                    lane_of += [k] * n
+                    pos += map(get_pos, ids)
+                    acc += map(get_acc, ids)
             lane_idx = np.array(lane_of, dtype=np.intp)
             out[s.id] = SignalMeasurement(
                 now=now, vehicle_lane=lane_idx,

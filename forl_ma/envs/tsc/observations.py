@@ -68,18 +68,21 @@ class DefaultObservation:
     def __call__(self, signal: TrafficSignal, m: SignalMeasurement) -> np.ndarray:
         lane_app, inv_cap = self._layout(signal)
         n_app = inv_cap.size
-        obs = np.zeros(signal.n_green + 2 + n_app + lane_app.size * self.n_cells, dtype=np.float32)
+        g = signal.n_green
+        obs = np.zeros(g + 2 + n_app + lane_app.size * self.n_cells, dtype=np.float32)
         obs[signal.green] = 1.0
-        k = signal.n_green
-        obs[k] = 1.0 if signal.in_transition else 0.0
-        obs[k + 1] = min(1.0, signal.time_in_green(m.now) / self.time_norm_s)
-        k += 2
+        if signal.in_transition:
+            obs[g] = 1.0
+        t = signal.time_in_green(m.now) / self.time_norm_s
+        obs[g + 1] = t if t < 1.0 else 1.0
+        k = g + 2
         volume = np.bincount(lane_app, weights=m.vehicles, minlength=n_app) * inv_cap
-        obs[k:k + n_app] = np.minimum(volume, 1.0)
+        np.minimum(volume, 1.0, out=volume)
+        obs[k:k + n_app] = volume
         k += n_app
         d = m.vehicle_distance
         if d.size:
-            keep = (d >= 0) & (d < self.obs_distance_m)
-            cells = (d[keep] // self.cell_length_m).astype(np.intp)
-            obs[k + m.vehicle_lane[keep] * self.n_cells + cells] = 1.0
+            cell = (d // self.cell_length_m).astype(np.intp)
+            keep = (d >= 0) & (cell < self.n_cells)
+            obs[k + m.vehicle_lane[keep] * self.n_cells + cell[keep]] = 1.0
         return obs

@@ -332,7 +332,7 @@ class TSCParallelEnv(ParallelEnv):
                 prog = self.sumo_programs.get(tid)
                 pid = ACTUATED_PROGRAM_ID if prog == "actuated" else sig.program_id
                 sig.bind(conn, now, external=prog, program_id=pid)
-            self._sampler.bind(conn)
+            self._sampler.bind(conn, self.sim.fast)
             for fn in self._reset_listeners:
                 fn(self)
             self.agents = list(self.possible_agents)

@@ -77,6 +77,41 @@ def _children(pid: int) -> list[int]:
     return out
 
 
+class FastAPI:
+    """The few backend functions on the hot path, bound once.
+
+    With libsumo these are the SWIG functions themselves (``libsumo._libsumo.*``): the public
+    ``libsumo.lane.getLastStepVehicleIDs`` etc. are one-line Python pass-throughs to them, and
+    ``libsumo.simulationStep`` additionally runs TraCI-style ``addStepListener`` listeners
+    (which this package does not use; the env has its own :meth:`add_step_listener`).
+    With traci they are the public connection methods.
+    """
+
+    def __init__(self, conn) -> None:
+        try:
+            import libsumo
+
+            raw = libsumo._libsumo if conn is libsumo else None
+        except ImportError:  # pragma: no cover
+            raw = None
+        if raw is not None and all(hasattr(raw, n) for n in (
+                "simulation_step", "lane_getLastStepVehicleIDs", "vehicle_getLanePosition",
+                "vehicle_getAcceleration", "lane_getLastStepVehicleNumber", "lane_getAllSubscriptionResults")):
+            self.step = raw.simulation_step
+            self.lane_vehicle_ids = raw.lane_getLastStepVehicleIDs
+            self.lane_vehicle_number = raw.lane_getLastStepVehicleNumber
+            self.lane_subscription_results = raw.lane_getAllSubscriptionResults
+            self.vehicle_lane_position = raw.vehicle_getLanePosition
+            self.vehicle_acceleration = raw.vehicle_getAcceleration
+        else:
+            self.step = conn.simulationStep
+            self.lane_vehicle_ids = conn.lane.getLastStepVehicleIDs
+            self.lane_vehicle_number = conn.lane.getLastStepVehicleNumber
+            self.lane_subscription_results = conn.lane.getAllSubscriptionResults
+            self.vehicle_lane_position = conn.vehicle.getLanePosition
+            self.vehicle_acceleration = conn.vehicle.getAcceleration
+
+
 class Simulation:
     """One running SUMO simulation (a thin wrapper; knows nothing of signals or RL).
 
@@ -106,6 +141,8 @@ class Simulation:
         else:
             self._start_traci(cmd)
         self.time = float(self.conn.simulation.getTime())
+        #: hot-path functions of this backend (see :class:`FastAPI`)
+        self.fast = FastAPI(self.conn)
 
     # ---------------------------------------------------------------- start
     def _start_libsumo(self, cmd: list[str]) -> None:
@@ -158,7 +195,7 @@ class Simulation:
             raise SimulationError("the simulation is closed; call reset() on the env")
         target = self.time + 1.0
         try:
-            self.conn.simulationStep(target)
+            self.fast.step(target)
         except Exception as exc:
             self.close()
             raise SimulationError(f"SUMO died or raised at t={target:g} s: {exc}") from exc

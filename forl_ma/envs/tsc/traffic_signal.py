@@ -265,7 +265,7 @@ class TrafficSignal:
             raise ValueError(f"signal {self.id!r}: action {action!r} outside Discrete({self.n_green})")
         if self.external is not None or a == self.green:
             return False
-        if not self.action_mask(now)[a]:
+        if self._pending or self.time_in_green(now) < self.min_green:  # == not action_mask(now)[a]
             why = "a transition is running" if self._pending else (
                 f"green {self.green} shown {self.time_in_green(now):g} s < min_green {self.min_green} s")
             raise ValueError(f"signal {self.id!r}: action {a} not allowed at t={now:g} s ({why}); see info['action_mask']")
