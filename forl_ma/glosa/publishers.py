@@ -169,8 +169,18 @@ class SumoProgramPlan:
         if self.kind == "static":
             if self._phases is None:
                 self._read_static(conn, now)
-            out = program_timeline(self._phases, now=now, seconds=self.seconds, offset=self._offset,
-                                   link_lanes=self.link_lanes)
+                cycle = sum(d for _, d in self._phases)
+                self._cycle = cycle if float(cycle).is_integer() and cycle > 0 else None
+                if self._cycle is not None:  # one window of cycle + seconds, sliced per second
+                    self._window = program_timeline(self._phases, now=self._offset, seconds=int(cycle) + self.seconds,
+                                                    offset=self._offset).links
+            k = (now - self._offset) % self._cycle if self._cycle is not None else None
+            if k is not None and abs(k - round(k)) < 1e-9:
+                k = int(round(k)) % int(self._cycle)
+                out = SpatTimeline(now, self._window[:, k:k + self.seconds], self.link_lanes)
+            else:
+                out = program_timeline(self._phases, now=now, seconds=self.seconds, offset=self._offset,
+                                       link_lanes=self.link_lanes)
         else:
             tl = conn.trafficlight
             remaining = max(0.0, float(tl.getNextSwitch(self.tls_id)) - now)
