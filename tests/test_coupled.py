@@ -189,3 +189,27 @@ def test_bad_inputs_raise():
 def test_upstream_neighbours():
     assert upstream_neighbours(["A0", "B0", "C0"]) == {"A0": ["B0"], "B0": ["A0", "C0"], "C0": ["B0"]}
     assert upstream_neighbours(["A0"]) == {"A0": []}
+
+
+def test_coupled_forl_signals_train_on_arterial():
+    import pickle
+
+    from forl_ma.agents.forl_ppo import FoRLPPO
+    from forl_ma.agents.coupled import CoupledEnvFactory
+    from forl_ma.agents.vec_env import ParallelVecEnv
+
+    factory = CoupledEnvFactory("arterial_v0", {"episode_seconds": 60, "reward_scale": 0.01},
+                                forl={"horizon": 3, "kappa": 0.1}, share_horizon=3)
+    factory = pickle.loads(pickle.dumps(factory))
+    vec = ParallelVecEnv([factory], subprocess=False)
+    try:
+        assert vec.num_envs == 3  # three lights share one policy
+        model = FoRLPPO("MlpPolicy", vec, horizon=3, lam=0.5, n_steps=16, batch_size=16, n_epochs=1, seed=0,
+                        policy_kwargs={"net_arch": [32]})
+        model.learn(48)
+        channel = vec.get_attr("channel")[0]  # the FoRL wrapper's channel is the sharing wrapper's
+        assert set(channel.receivers) == {"coupled:A0", "coupled:B0", "coupled:C0"}
+        assert channel.latest("coupled:B0", "A0", now=1e9) is not None  # A0's announcements reached B0
+    finally:
+        vec.close()
+    assert model.num_timesteps >= 48

@@ -50,7 +50,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
-__all__ = ["ForecastSharingWrapper", "upstream_neighbours"]
+__all__ = ["ForecastSharingWrapper", "CoupledEnvFactory", "upstream_neighbours"]
 
 
 def upstream_neighbours(agents: Sequence[str]) -> dict[str, list[str]]:
@@ -246,3 +246,47 @@ class ForecastSharingWrapper(BaseParallelWrapper):
             base = np.asarray(obs[agent], dtype=np.float32).reshape(-1)
             obs[agent] = np.concatenate([base, self.encode(agent, now)])
         return obs
+
+
+class CoupledEnvFactory:
+    """Picklable zero-argument builder of coupled FoRL learners (for worker processes).
+
+    Builds ``make_parallel_env(name, **env_kwargs)``, optionally attaches GLOSA
+    (``glosa``: a :class:`~forl_ma.glosa.GlosaConfig` dict; its channel is then shared), wraps
+    it in :class:`ForecastSharingWrapper` (``neighbours`` default: chain neighbours,
+    ``share_horizon`` steps encoded) and, outermost, ``FoRLWrapper(**forl, channel=...,
+    step_length=env.delta_t)`` so every FoRL agent both publishes and reads. The result has one
+    observation space for all agents (parameter sharing in
+    :class:`~forl_ma.agents.vec_env.ParallelVecEnv`).
+    """
+
+    def __init__(self, name: str, env_kwargs: dict | None = None, forl: dict | None = None,
+                 neighbours: Mapping[str, Sequence[str]] | None = None, share_horizon: int = 5,
+                 glosa: dict | None = None, delivery: Any = None):
+        self.name = name
+        self.env_kwargs = dict(env_kwargs or {})
+        self.forl = dict(forl) if forl is not None else {"horizon": 5}
+        self.neighbours = None if neighbours is None else {k: list(v) for k, v in neighbours.items()}
+        self.share_horizon = int(share_horizon)
+        self.glosa = glosa
+        self.delivery = delivery
+
+    def __call__(self) -> ParallelEnv:
+        from forl_ma.agents.forl_wrapper import FoRLWrapper
+        from forl_ma.envs.registry import make_parallel_env
+
+        env = make_parallel_env(self.name, **self.env_kwargs)
+        try:
+            if self.glosa is not None:
+                from forl_ma.glosa import attach_glosa
+
+                attach_glosa(env, self.glosa)
+            share = ForecastSharingWrapper(env, None, self.neighbours, horizon=self.share_horizon,
+                                           delivery=self.delivery)
+            forl = dict(self.forl)
+            forl.setdefault("channel", share.channel)
+            forl.setdefault("step_length", float(getattr(env, "delta_t", 1.0)))
+            return FoRLWrapper(share, **forl)
+        except Exception:
+            env.close()
+            raise
