@@ -43,6 +43,7 @@ class DefaultObservation:
         self.time_norm_s = float(time_norm_s)
         self.n_cells = int(math.ceil(self.obs_distance_m / self.cell_length_m))
         self._cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._inv_cell = 1.0 / self.cell_length_m
 
     def size(self, signal: TrafficSignal) -> int:
         return signal.n_green + 2 + len(signal.approaches) + len(signal.incoming_lanes) * self.n_cells
@@ -81,8 +82,8 @@ class DefaultObservation:
         obs[k:k + n_app] = volume
         k += n_app
         d = m.vehicle_distance
-        if d.size:
+        if d.size:  # d >= 0 always (a lane position never exceeds the lane length)
             cell = (d // self.cell_length_m).astype(np.intp)
-            keep = (d >= 0) & (cell < self.n_cells)
-            obs[k + m.vehicle_lane[keep] * self.n_cells + cell[keep]] = 1.0
+            flat = m.vehicle_lane * self.n_cells + cell
+            obs[k + flat[cell < self.n_cells]] = 1.0
         return obs

@@ -28,7 +28,8 @@ DEFAULT_WEIGHTS: dict[str, float] = {"waiting": 1.0, "braking": 1.0, "co2": 0.1}
 def reward_terms(m: SignalMeasurement, hard_brake_ms2: float = HARD_BRAKE_MS2) -> dict[str, float]:
     """The three non-positive terms (module docstring) for one signal's measurement."""
     a = m.vehicle_accel
-    excess = float(np.maximum(-a - hard_brake_ms2, 0.0).sum()) if a.size else 0.0
+    hard = a[a < -hard_brake_ms2] if a.size else a
+    excess = float(-hard.sum() - hard_brake_ms2 * hard.size) if hard.size else 0.0
     return {
         "waiting": -float(m.waiting_veh_s.sum()),
         "braking": -excess,
