@@ -3,10 +3,9 @@ envs where its announcements drive the GLOSA fleet, so the dynamics P' it learns
 
 from __future__ import annotations
 
-import numpy as np
 import torch as th
 
-from forl_ma.agents.training import TrainConfig, build_model, build_vec_env, load_run, save_model_atomic, train
+from forl_ma.agents.training import TrainConfig, load_run, save_model_atomic, train
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.glosa import GlosaEnvFactory
 

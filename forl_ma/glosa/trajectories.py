@@ -13,7 +13,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from traci import constants as tc
 
 __all__ = ["TrajectoryRecorder", "plot_time_space", "approach_links"]
 
