@@ -318,3 +318,45 @@ def test_attach_in_worker_processes_through_the_factory():
         assert env.unwrapped.forecast_channel.last_published == {"A0": 0.0}
     finally:
         env.close()
+
+
+def test_traci_backend_gives_the_same_advice():
+    stats, metrics = [], []
+    for backend in ("libsumo", "traci"):
+        env = make_env(backend=backend, sumo_programs={"A0": "static"}, episode_seconds=120)
+        try:
+            system = attach_glosa(env, {"penetration": 0.7, "seed": 2})
+            run_fixed_time(env)
+            stats.append(dict(system.fleet.stats))
+            metrics.append(env.episode_metrics)
+        finally:
+            env.close()
+    assert stats[0] == stats[1] and stats[0]["advised_vehicle_s"] > 0
+    assert metrics[0] == metrics[1]
+
+
+class _EnvWithGlosaOption(intersection_v0.raw_env):
+    """What the lead's ``glosa=`` constructor option does (one line at the end of __init__)."""
+
+    def __init__(self, glosa=None, **kwargs):
+        super().__init__(**kwargs)
+        self.glosa = attach_glosa(self, glosa) if glosa is not None else None
+
+
+def test_constructor_wiring_with_a_json_dict():
+    import json
+
+    env = _EnvWithGlosaOption(glosa=json.loads('{"penetration": 1.0, "latency_s": 1.0}'), seed=0, episode_seconds=60)
+    try:
+        assert env.glosa.config.latency_s == 1.0 and env.forecast_channel is env.glosa.channel
+        wrapper = FoRLWrapper(env, horizon=5, channel=getattr(env, "forecast_channel", None), step_length=env.delta_t)
+        run_fixed_time(env, wrapper, horizon=5)
+        assert env.glosa.fleet.stats["min_message_age_s"] >= 1.0
+        assert env.glosa.fleet.stats["advised_vehicle_s"] > 0
+    finally:
+        env.close()
+    plain = _EnvWithGlosaOption(seed=0, episode_seconds=9)
+    try:
+        assert plain.glosa is None and getattr(plain, "forecast_channel", None) is None
+    finally:
+        plain.close()
