@@ -360,3 +360,15 @@ def test_constructor_wiring_with_a_json_dict():
         assert plain.glosa is None and getattr(plain, "forecast_channel", None) is None
     finally:
         plain.close()
+
+
+def test_empty_group_has_nan_means():
+    env = make_env(episode_seconds=60, sumo_programs={"A0": "static"})
+    try:
+        system = attach_glosa(env, {"penetration": 1.0})
+        run_fixed_time(env)
+        split = system.split_metrics()
+        assert split["unequipped"]["vehicles"] == 0 and math.isnan(split["unequipped"]["mean_waiting_time_s"])
+        assert split["equipped"]["vehicles"] == split["all"]["vehicles"] > 0
+    finally:
+        env.close()

@@ -118,11 +118,16 @@ class GlosaSystem:
 
     def split_metrics(self, records=None) -> dict[str, dict[str, float]]:
         """``{group: summarize(records of the group)}`` for :data:`GROUPS` of the last episode
-        (``records`` default: ``env.vehicle_records``). Empty groups give zero counts."""
+        (``records`` default: ``env.vehicle_records``). An empty group has zero counts and NaN
+        means (e.g. the unequipped group at penetration 1)."""
         recs = list(self.env.vehicle_records if records is None else records)
         out = {"all": summarize(recs)}
         for g in ("equipped", "unequipped"):
-            out[g] = summarize([r for r in recs if self.group_of(r.vehicle_id) == g])
+            group = [r for r in recs if self.group_of(r.vehicle_id) == g]
+            m = summarize(group)
+            if not group:
+                m = {k: (0.0 if k in ("vehicles", "throughput") else float("nan")) for k in m}
+            out[g] = m
         return out
 
     def episode_metrics(self, records=None) -> dict[str, float]:
