@@ -1,9 +1,9 @@
 """Reading lane data from SUMO fast: subscriptions every second, batched reads at decisions.
 
-Per simulated second (the hot path) only *lane-level* subscriptions are read — one
-``lane.getAllSubscriptionResults()`` call returns, for every incoming lane of every
-signal, the number of halting vehicles (speed < 0.1 m/s) and the lane's CO2 emission
-[mg/s]. Network counts (inserted, running, teleports) come from SUMO's cumulative
+Per simulated second (the hot path) only *lane-level* values are read: for every incoming
+lane of every signal the number of halting vehicles (speed < 0.1 m/s) and the lane's CO2
+emission [mg/s] (direct getters: cheaper than a subscription read for a handful of lanes),
+and with ``co2="all"`` one ``lane.getAllSubscriptionResults()`` for the CO2 of all other lanes. Network counts (inserted, running, teleports) come from SUMO's cumulative
 ``stats.*`` parameters at decisions.
 Per-vehicle values (distance to the stop line, acceleration) are read only at the decision
 instants, for vehicles on the incoming lanes. No per-vehicle call happens per second.
@@ -90,9 +90,6 @@ class LaneSampler:
 
         self.conn = conn
         self.fast = fast if fast is not None else FastAPI(conn)
-        own = (_HALT,) if self.co2 == "none" else (_HALT, _CO2)
-        for ln in self.lanes:
-            conn.lane.subscribe(ln, own)
         if self.co2 == "all":
             mine = set(self.lanes)
             for ln in conn.lane.getIDList():
@@ -105,30 +102,28 @@ class LaneSampler:
 
     def sample(self) -> None:
         """Read this second's subscriptions (call once after every simulated second)."""
-        res = self.fast.lane_subscription_results()
-        halt, wait, co2, idx = self._halt_now, self._wait, self._co2, self._index
+        fast = self.fast
+        halting, lane_co2 = fast.lane_halting, fast.lane_co2
+        halt, wait, co2 = self._halt_now, self._wait, self._co2
         total_h = total_e = other_e = 0.0
         if self.co2 == "none":
-            for ln, vals in res.items():
-                i = idx.get(ln)
-                if i is not None:
-                    h = vals[_HALT]
-                    halt[i] = h
-                    wait[i] += h
-                    total_h += h
+            for i, ln in enumerate(self.lanes):
+                h = halting(ln)
+                halt[i] = h
+                wait[i] += h
+                total_h += h
         else:
-            for ln, vals in res.items():
-                i = idx.get(ln)
-                if i is None:  # another lane of the network (co2="all") or a listener's subscription
-                    other_e += vals.get(_CO2, 0.0)
-                    continue
-                h = vals[_HALT]
-                e = vals[_CO2]
+            for i, ln in enumerate(self.lanes):
+                h = halting(ln)
+                e = lane_co2(ln)
                 halt[i] = h
                 wait[i] += h
                 co2[i] += e
                 total_h += h
                 total_e += e
+            if self.co2 == "all":  # every other lane: one subscription read
+                for vals in fast.lane_subscription_results().values():
+                    other_e += vals.get(_CO2, 0.0)
         self._seconds += 1
         c = self.counters
         c.waiting_veh_s += total_h

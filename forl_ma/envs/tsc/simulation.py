@@ -96,7 +96,10 @@ class FastAPI:
             raw = None
         if raw is not None and all(hasattr(raw, n) for n in (
                 "simulation_step", "lane_getLastStepVehicleIDs", "vehicle_getLanePosition",
-                "vehicle_getAcceleration", "lane_getLastStepVehicleNumber", "lane_getAllSubscriptionResults")):
+                "vehicle_getAcceleration", "lane_getLastStepVehicleNumber", "lane_getAllSubscriptionResults",
+                "lane_getLastStepHaltingNumber", "lane_getCO2Emission")):
+            self.lane_halting = raw.lane_getLastStepHaltingNumber
+            self.lane_co2 = raw.lane_getCO2Emission
             self.step = raw.simulation_step
             self.lane_vehicle_ids = raw.lane_getLastStepVehicleIDs
             self.lane_vehicle_number = raw.lane_getLastStepVehicleNumber
@@ -105,6 +108,8 @@ class FastAPI:
             self.vehicle_acceleration = raw.vehicle_getAcceleration
         else:
             self.step = conn.simulationStep
+            self.lane_halting = conn.lane.getLastStepHaltingNumber
+            self.lane_co2 = conn.lane.getCO2Emission
             self.lane_vehicle_ids = conn.lane.getLastStepVehicleIDs
             self.lane_vehicle_number = conn.lane.getLastStepVehicleNumber
             self.lane_subscription_results = conn.lane.getAllSubscriptionResults
