@@ -88,7 +88,7 @@ class GlosaFleet:
         self._rng = np.random.default_rng([self.config.seed, int(episode)])
         #: vehicle id → equipped? for every vehicle that departed this episode.
         self.equipped: dict[str, bool] = {}
-        self._active: set[str] = set()  # equipped and still in the network
+        self._active: dict[str, None] = {}  # equipped and still in the network (ordered: deterministic)
         self._controlled: dict[str, float] = {}  # vehicle id → last commanded speed [m/s]
         self._green_hist: dict[str, dict[float, int]] = {tls: {} for tls in self.views}
         self._wrong: dict[str, Any] = {}  # tls → message found wrong (on_wrong="release")
@@ -162,7 +162,7 @@ class GlosaFleet:
         conn, now = env.conn, float(env.sim_time)
         vehicle, cfg = conn.vehicle, self.config
         for vid in conn.simulation.getArrivedIDList():
-            self._active.discard(vid)
+            self._active.pop(vid, None)
             self._controlled.pop(vid, None)
         p = cfg.penetration
         for vid in conn.simulation.getDepartedIDList():
@@ -172,7 +172,7 @@ class GlosaFleet:
             if eq:
                 self.stats["equipped"] += 1
                 vehicle.subscribe(vid, _VARS)
-                self._active.add(vid)
+                self._active[vid] = None
         self._note_greens(now)
         if not self._active:
             return
