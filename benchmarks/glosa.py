@@ -25,10 +25,10 @@ vehicle, mean travel time [s] (GLOSA trades waiting for slower driving), each th
 
 Training uses the team's trainer (``TrainConfig`` / ``train``; 2 worker processes, one SUMO
 each); episodes are shortened to ``--episode-seconds`` (default 1200 s of the paper's demand
-profile) and rewards scaled by 0.01. Fine-tuning continues the loaded model with SB3's
-``set_env`` + ``learn`` on GLOSA envs (``GlosaEnvFactory``), or through ``train(...,
-model=...)`` once the env takes ``glosa=``. Trained runs are cached under ``--out``/runs and
-reused when present.
+profile) and rewards scaled by 0.01. Trained runs are cached under ``--out``/runs and
+reused when present. Fine-tuning is ``forl_ma.agents.training.finetune`` (what ``forl-ma
+finetune RUN --env-kwargs '{"glosa": {...}}'`` runs) once the env takes ``glosa=``; until then
+the loaded model continues with SB3's ``set_env`` + ``learn`` on ``GlosaEnvFactory`` envs.
 
 Full run (about 25-40 min on 2 idle cores; see the report for measured speeds)::
 
@@ -45,7 +45,6 @@ Writes ``table.csv``, ``episodes.csv``, ``results.json``, ``time_space_forl5.png
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import inspect
 import json
 import math
@@ -115,7 +114,7 @@ def get_base(name: str, seed: int, a, log):
 
 
 def get_finetuned(name: str, seed: int, a, glosa: dict, log):
-    from forl_ma.agents.training import load_run, save_model_atomic, train
+    from forl_ma.agents.training import load_run, save_model_atomic
     from forl_ma.agents.vec_env import ParallelVecEnv
     from forl_ma.glosa import GlosaEnvFactory
 
@@ -124,10 +123,11 @@ def get_finetuned(name: str, seed: int, a, glosa: dict, log):
         return load_run(ft_dir)
     config, model = get_base(name, seed, a, log)
     t0 = time.time()
-    ft_config = dataclasses.replace(config, timesteps=a.ft_timesteps)
-    if env_supports_glosa():  # the lead's wiring: the trainer builds GLOSA envs itself
-        ft_config = dataclasses.replace(ft_config, env_kwargs={**config.env_kwargs, "glosa": glosa})
-        train(ft_config, ft_dir, progress_bar=False, print_every_s=60.0, model=model)
+    if env_supports_glosa():  # the env takes glosa=: the team's finetune (as `forl-ma finetune`)
+        from forl_ma.agents.training import finetune
+
+        finetune(Path(a.out) / "runs" / f"{name}_s{seed}", ft_dir, a.ft_timesteps, {"glosa": glosa},
+                 progress_bar=False, print_every_s=60.0)
     else:
         forl = (dict(horizon=config.horizon, kappa=config.kappa, beta=config.beta, feedback=config.feedback)
                 if config.forl else None)
