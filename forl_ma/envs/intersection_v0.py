@@ -6,6 +6,14 @@ approach over 3600 s). Pass ``demand=...`` for another profile (see
 :mod:`forl_ma.envs.tsc.demand`). Decisions every 3 s among the 4 green phases, 3 s yellow.
 All keyword options of :class:`forl_ma.envs.tsc.TSCParallelEnv` apply.
 
+Agent ``"A0"``; ``Discrete(4)`` (0 N-S through, 1 N-S left, 2 E-W through, 3 E-W left); a change
+shows 3 s yellow first (``all_red_time`` adds all-red). Observation ``Box(0, 1, (130,), float32)``:
+green one-hot (4), in-transition flag, time in green / 60 s, volume per approach (4), 10 m cell
+occupancy of the 12 incoming lanes up to 100 m (120). Reward per 3 s decision
+``-(waiting veh·s) - (braking beyond 2.5 m/s²) - 0.1·(CO2 g)`` (:mod:`forl_ma.envs.tsc.rewards`).
+Episodes truncate at 3600 s with ``infos["A0"]["episode_metrics"]`` (mean waiting time per
+vehicle [s], total CO2 [kg], stops per vehicle, throughput, teleports).
+
 >>> from forl_ma.envs import intersection_v0
 >>> env = intersection_v0.parallel_env(seed=0, episode_seconds=3600)
 """
