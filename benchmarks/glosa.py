@@ -16,6 +16,10 @@ Rows (``--rows`` picks a subset):
 ``fixed``                  the network's fixed-time program run by SUMO (``sumo_programs=static``)
 ``fixed_glosa``            + our GLOSA (receivers read SUMO's static plan)
 ``fixed_sumo_glosa``       + SUMO's ``device.glosa`` (probability 1, same range / min speed)
+``planL_glosa`` (L=1,2,5,10)  the fixed-time plan driven by ``FixedTimeController``
+                           and announced L decisions ahead through the FoRL wrapper
+                           (perfect forecasts, IF = 100 %) + GLOSA: the forecast-horizon
+                           effect without learning
 =========================  ==========================================================
 
 Columns: mean waiting time per vehicle [s], total CO2 [kg] (SUMO's emissions device, HBEFA),
@@ -58,13 +62,16 @@ import numpy as np
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 ROWS = ("ppo", "ppo_glosa", "ppo_glosa_ft", "forl5", "forl5_glosa", "forl5_glosa_ft", "forl2_glosa_ft",
-        "forl10_glosa_ft", "fixed", "fixed_glosa", "fixed_sumo_glosa")
+        "forl10_glosa_ft", "fixed", "fixed_glosa", "fixed_sumo_glosa", "plan1_glosa", "plan2_glosa", "plan5_glosa",
+        "plan10_glosa")
 LABELS = {
     "ppo": "PPO", "ppo_glosa": "PPO + GLOSA", "ppo_glosa_ft": "PPO + GLOSA + FT",
     "forl5": "FoRL IF L=5", "forl5_glosa": "FoRL L=5 + GLOSA", "forl5_glosa_ft": "FoRL L=5 + GLOSA + FT",
     "forl2_glosa_ft": "FoRL L=2 + GLOSA + FT", "forl10_glosa_ft": "FoRL L=10 + GLOSA + FT",
     "fixed": "fixed-time", "fixed_glosa": "fixed-time + GLOSA (ours)",
     "fixed_sumo_glosa": "fixed-time + SUMO device.glosa",
+    "plan1_glosa": "fixed-time, L=1 announced + GLOSA", "plan2_glosa": "fixed-time, L=2 announced + GLOSA",
+    "plan5_glosa": "fixed-time, L=5 announced + GLOSA", "plan10_glosa": "fixed-time, L=10 announced + GLOSA",
 }
 #: row → (base model or None for fixed-time, GLOSA on, fine-tuned)
 SPEC = {
@@ -72,8 +79,10 @@ SPEC = {
     "forl5": ("forl5", False, False), "forl5_glosa": ("forl5", True, False), "forl5_glosa_ft": ("forl5", True, True),
     "forl2_glosa_ft": ("forl2", True, True), "forl10_glosa_ft": ("forl10", True, True),
     "fixed": (None, False, False), "fixed_glosa": (None, True, False), "fixed_sumo_glosa": (None, False, False),
+    "plan1_glosa": ("plan1", True, False), "plan2_glosa": ("plan2", True, False), "plan5_glosa": ("plan5", True, False),
+    "plan10_glosa": ("plan10", True, False),
 }
-HORIZON = {"ppo": 1, "forl2": 2, "forl5": 5, "forl10": 10}
+HORIZON = {"ppo": 1, "forl2": 2, "forl5": 5, "forl10": 10, "plan1": 1, "plan2": 2, "plan5": 5, "plan10": 10}
 TLS = "A0"
 GLOSA_DEFAULTS = dict(penetration=1.0, range_m=250.0, v_min=5.0, a_max=2.0, horizon_s=60.0)
 
@@ -189,7 +198,10 @@ def evaluate_row(row: str, model, a, glosa: dict, seed: int, recorder_window=Non
             hits, n_hits = 0.0, 0
             t0 = time.time()
             while top.agents:
-                if model is None:
+                if base is not None and base.startswith("plan"):  # announce the plan's next L decisions
+                    t = infos[TLS]["sim_time"]
+                    act = np.array([raw.signals[TLS].fixed_time_green(t + raw.delta_t * k) for k in range(L)])
+                elif model is None:
                     act = infos[TLS]["green_phase"]  # ignored: SUMO runs the light
                 else:
                     act = model.predict(np.asarray(obs[TLS])[None], deterministic=True)[0][0]
@@ -340,7 +352,7 @@ def main(argv: list[str] | None = None) -> int:
         for row in rows:
             base, glosa_on, ft = SPEC[row]
             model = None
-            if base is not None:
+            if base is not None and not base.startswith("plan"):
                 _, model = get_finetuned(base, seed, a, glosa, log) if ft else get_base(base, seed, a, log)
             plot = seed == seeds[0] and row in ("forl5", "forl5_glosa", "forl5_glosa_ft", "fixed", "fixed_glosa",
                                                 "fixed_sumo_glosa")
