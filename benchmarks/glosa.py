@@ -24,8 +24,9 @@ Rows (``--rows`` picks a subset):
 
 Columns: mean waiting time per vehicle [s], total CO2 [kg] (SUMO's emissions device, HBEFA),
 IF(L) [%] (share of decisions whose L announced actions were all executed), stops per
-vehicle, mean travel time [s] (GLOSA trades waiting for slower driving), each the mean (± std) over training seeds × evaluation episodes. GLOSA: penetration
-1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s, no latency (``--glosa`` JSON overrides).
+vehicle, mean travel time [s] (GLOSA trades waiting for slower driving), each the mean
+(± std) over training seeds × evaluation episodes (rows without training: evaluation episodes
+only). GLOSA: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s, no latency (``--glosa`` JSON overrides).
 
 Training uses the team's trainer (``TrainConfig`` / ``train``; 2 worker processes, one SUMO
 each); episodes are shortened to ``--episode-seconds`` (default 1200 s of the paper's demand
@@ -34,9 +35,14 @@ reused when present. Fine-tuning is ``forl_ma.agents.training.finetune`` (what `
 finetune RUN --env-kwargs '{"glosa": {...}}'`` runs) once the env takes ``glosa=``; until then
 the loaded model continues with SB3's ``set_env`` + ``learn`` on ``GlosaEnvFactory`` envs.
 
-Full run (about 25-40 min on 2 idle cores; see the report for measured speeds)::
+Full run (2 training seeds × 8 trainings of 30k / 15k steps = 360k steps, 15 rows × 2 seeds ×
+4 evaluation episodes of 1200 s; estimated 30-45 min on 2 idle cores from the measured
+component speeds — intersection_v0 ≈ 340-430 decisions/s per process without GLOSA and
+≈ 210-220 with GLOSA on every vehicle, under a load average of ~5 — not yet timed end to end)::
 
-    python benchmarks/glosa.py --timesteps 30000 --ft-timesteps 15000 --seeds 0 --eval-episodes 4
+    python benchmarks/glosa.py --timesteps 30000 --ft-timesteps 15000 --seeds 0,1 --eval-episodes 4
+
+One seed (``--seeds 0``) takes about half as long.
 
 Smoke run (a few minutes)::
 
@@ -304,7 +310,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rows", default=",".join(ROWS), help="comma-separated subset of: " + ", ".join(ROWS))
     p.add_argument("--timesteps", type=int, default=30000, help="training steps per base model")
     p.add_argument("--ft-timesteps", type=int, default=15000, help="fine-tuning steps under GLOSA")
-    p.add_argument("--seeds", default="0", help="training seeds, comma-separated")
+    p.add_argument("--seeds", default="0,1", help="training seeds, comma-separated")
     p.add_argument("--eval-episodes", type=int, default=4)
     p.add_argument("--eval-seed", type=int, default=1000, help="env seed of the first evaluation episode")
     p.add_argument("--episode-seconds", type=int, default=1200)
@@ -320,6 +326,7 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     if a.smoke:
         a.timesteps, a.ft_timesteps, a.eval_episodes, a.episode_seconds, a.n_steps = 256, 128, 1, 180, 64
+        a.seeds = "0"
         a.plot_window = "0,180"
         if a.out == "results/glosa":
             a.out = "results/glosa_smoke"
@@ -351,6 +358,8 @@ def main(argv: list[str] | None = None) -> int:
     for seed in seeds:
         for row in rows:
             base, glosa_on, ft = SPEC[row]
+            if (base is None or base.startswith("plan")) and seed != seeds[0]:
+                continue  # nothing trained: the same episodes for every seed
             model = None
             if base is not None and not base.startswith("plan"):
                 _, model = get_finetuned(base, seed, a, glosa, log) if ft else get_base(base, seed, a, log)
