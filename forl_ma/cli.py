@@ -40,7 +40,8 @@ def _add_train(sub) -> None:
     p.add_argument("--timesteps", type=int, default=1_000_000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="parallel env copies (default per env)")
-    p.add_argument("--subprocess", action="store_true", help="one worker process per env copy (needed for libsumo)")
+    p.add_argument("--subprocess", action=argparse.BooleanOptionalAction, default=None,
+                   help="one worker process per env copy (default: on for SUMO envs, which libsumo needs)")
     p.add_argument("--algo-kwargs", type=_json_dict, default={}, help="JSON object of SB3 hyperparameters")
     p.add_argument("--out", required=True, help="run folder to create")
 

@@ -195,3 +195,22 @@ def test_forecast_probabilities_travel_with_the_next_message_only():
         env.set_forecast_probabilities("d", [0.5, 1.5, 0.1])
     with pytest.raises(KeyError, match="not a FoRL agent"):
         env.set_forecast_probabilities("zz", [0.5, 0.5, 0.5])
+
+
+def test_env_action_mask_constrains_only_the_executed_slot():
+    class MaskedToy(ToyEnv):
+        def step(self, actions):
+            obs, rew, term, trunc, infos = super().step(actions)
+            for a in infos:
+                infos[a]["action_mask"] = np.array([1, 0, 1], np.int8)
+            return obs, rew, term, trunc, infos
+
+    env = FoRLWrapper(MaskedToy(length=4, agents=("d",)), horizon=3)
+    env.reset()
+    _, _, _, _, info = env.step({"d": np.array([0, 0, 0])})
+    mask = info["d"]["action_mask"]
+    assert len(mask) == 3
+    np.testing.assert_array_equal(mask[0], [1, 0, 1])
+    np.testing.assert_array_equal(mask[1], [1, 1, 1])
+    sample = env.action_space("d").sample(mask=mask)
+    assert sample[0] != 1

@@ -147,10 +147,12 @@ class FoRLWrapper(BaseParallelWrapper):
         if seed is not None:
             for i, agent in enumerate(self.forl_agents):
                 self._state[agent].action_space.seed(seed + i)
-        obs = dict(obs)
+        obs, infos = dict(obs), dict(infos)
         for agent, st in self._state.items():
             st.ledger.reset()
             st.last_time = _sim_time(infos.get(agent))
+            if agent in infos and "action_mask" in infos[agent]:
+                infos[agent] = {**infos[agent], "action_mask": self._augment_mask(infos[agent]["action_mask"])}
             if agent in obs:
                 obs[agent] = self._augment_obs(agent, obs[agent], None)
         return obs, infos
@@ -184,6 +186,8 @@ class FoRLWrapper(BaseParallelWrapper):
             info["r_pred"] = r_pred
             info["forecast"] = full
             info["forecast_hits" if st.primitive.discrete else "forecast_errors"] = resolved
+            if "action_mask" in info:
+                info["action_mask"] = self._augment_mask(info["action_mask"])
             infos[agent] = info
             rewards[agent] = r_env + r_pred
             st.last_time = _sim_time(info)
@@ -227,6 +231,13 @@ class FoRLWrapper(BaseParallelWrapper):
             flat = spaces.flatten(st.env_obs_space, obs).astype(st.observation_space.dtype, copy=False)
         fb = encode_feedback(forecasts, st.primitive, self.horizon)
         return np.concatenate([flat, fb.astype(st.observation_space.dtype, copy=False)])
+
+    def _augment_mask(self, mask: np.ndarray) -> tuple[np.ndarray, ...]:
+        """An env's ``action_mask`` (n,) constrains the executed action only: the forecasts of
+        later steps stay free. Returned as MultiDiscrete's per-slot mask tuple."""
+        mask = np.asarray(mask, dtype=np.int8)
+        free = np.ones_like(mask)
+        return (mask,) + tuple(free for _ in range(self.horizon - 1))
 
     def set_forecast_probabilities(self, agent: str, probabilities: np.ndarray) -> None:
         """Attach the policy's probability of each announced action (shape (L,), in [0, 1]) to

@@ -46,6 +46,17 @@ ENV_DEFAULTS: dict[str, dict[str, Any]] = {
         n_envs=8,
         algo_kwargs=dict(n_steps=1024, batch_size=64, n_epochs=4, gamma=0.999, gae_lambda=0.98, ent_coef=0.01),
     ),
+    # SUMO envs: one worker process per simulation (libsumo holds one per process); the reward
+    # (≈ −50 per 3 s decision at moderate demand) is scaled by 0.01 for the value function.
+    **{
+        name: dict(
+            n_envs=2,
+            subprocess=True,
+            env_kwargs=dict(reward_scale=0.01),
+            algo_kwargs=dict(n_steps=256, batch_size=128, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.01),
+        )
+        for name in ("intersection_v0", "arterial_v0", "grid_v0", "tsc_v0")
+    },
     "highway_v0": dict(
         n_envs=8,
         algo_kwargs=dict(n_steps=256, batch_size=64, n_epochs=10, gamma=0.9, gae_lambda=0.95, learning_rate=5e-4),
@@ -74,7 +85,7 @@ class TrainConfig:
     timesteps: int = 1_000_000
     seed: int = 0
     n_envs: int | None = None
-    subprocess: bool = False
+    subprocess: bool | None = None  # None: the env's default (True for SUMO envs)
     net_arch: list[int] = field(default_factory=lambda: [256, 256])
     algo_kwargs: dict = field(default_factory=dict)
     torch_threads: int = 1
@@ -100,6 +111,9 @@ class TrainConfig:
         defaults = ENV_DEFAULTS.get(self.env, {})
         if self.n_envs is None:
             self.n_envs = defaults.get("n_envs", 8)
+        if self.subprocess is None:
+            self.subprocess = bool(defaults.get("subprocess", False))
+        self.env_kwargs = {**defaults.get("env_kwargs", {}), **self.env_kwargs}
         self.algo_kwargs = {**defaults.get("algo_kwargs", {}), **self.algo_kwargs}
 
     @property

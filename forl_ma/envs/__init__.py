@@ -6,6 +6,10 @@ Modules in PettingZoo style (each exposes ``env()``, ``parallel_env()`` and ``ra
 - ``highway_v0``: highway-env's highway-fast-v0 as a one-agent parallel env
   (``continuous=True`` for ContinuousAction, ``False`` for DiscreteMetaAction).
 
+- ``intersection_v0``: the paper's SUMO four-arm intersection (appendix A.2), one light.
+- ``arterial_v0``: a corridor of 3 coupled signals; ``grid_v0``: a 2×2 grid of signals.
+- ``tsc_v0``: any SUMO network with traffic lights (``net_file=..., route_file=...``).
+
 Import them as ``from forl_ma.envs import lunarlander_v0``; submodules load lazily so that
 importing one env never imports another env's simulator.
 """
