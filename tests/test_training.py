@@ -172,3 +172,23 @@ def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path
     acts, _ = model.predict(obs, deterministic=True)
     probs = announced_probabilities(model, obs, acts)
     assert probs.shape == (2, 3) and np.all(probs >= 0.25 - 1e-6)  # the mode of 4 choices has p ≥ 1/4
+
+
+def test_evaluate_policy_runs_scripted_controllers_with_their_infos():
+    from tests.toy_envs import ToyEnv
+
+    seen = []
+
+    class Always2:
+        def reset(self):
+            seen.append("reset")
+
+        def act(self, obs, info):
+            seen.append(info["sim_time"])
+            return 2
+
+    env = ToyEnv(length=3, agents=("d",))
+    res = evaluate_policy(lambda e: {"d": Always2()}, lambda: env, episodes=2)
+    assert res["r_env_mean"] == 3.0 and res["episode_length_mean"] == 3
+    assert seen[:4] == ["reset", 0.0, 3.0, 6.0]  # controllers see the reset info, then each step's
+    assert all(a["d"] == 2 for a in env.received)

@@ -44,7 +44,10 @@ def evaluate_policy(
     """Run ``episodes`` episodes (episode i resets with ``seed + i``) with a shared-parameter policy.
 
     Args:
-        model: anything with SB3's ``predict(obs_batch, deterministic=...)``.
+        model: anything with SB3's ``predict(obs_batch, deterministic=...)``; or scripted
+            controllers: a callable ``make(env) -> {agent: controller}`` whose controllers
+            have ``act(observation, info) -> action`` and optionally ``reset()`` (e.g.
+            ``lambda env: make_controllers(env.unwrapped, "max_pressure")``).
         env_fn: builds the env (a FoRLWrapper for FoRL models).
     Returns:
         dict with ``r_env_mean``, ``r_env_std``, ``r_env_per_episode`` (mean over agents of each
@@ -54,36 +57,34 @@ def evaluate_policy(
     if episodes < 1:
         raise ValueError(f"episodes must be ≥ 1, got {episodes}")
     env = env_fn()
+    controllers = None if hasattr(model, "predict") else model(env)
     returns, lengths, metrics = [], [], []
     hits: dict[int, float] = defaultdict(float)
     counts: dict[int, int] = defaultdict(int)
     continuous = False
     try:
         for ep in range(episodes):
-            obs, _ = env.reset(seed=seed + ep)
+            obs, infos = env.reset(seed=seed + ep)
+            for ctrl in (controllers or {}).values():
+                getattr(ctrl, "reset", lambda: None)()
             ep_ret: dict[str, float] = defaultdict(float)
             steps = 0
             last_infos: dict = {}
             while env.agents:
                 agents = list(env.agents)
-                batch = np.stack([np.asarray(obs[a]) for a in agents])
-                actions, _ = model.predict(batch, deterministic=deterministic)
-                if hasattr(env, "set_forecast_probabilities") and getattr(env, "channel", None) is not None:
-                    probs = announced_probabilities(model, batch, actions)
-                    for i, a in enumerate(agents):
-                        if probs is not None and a in env.forl_agents:
-                            env.set_forecast_probabilities(a, probs[i])
+                if controllers is not None:
+                    actions = [controllers[a].act(obs[a], infos.get(a, {})) for a in agents]
+                else:
+                    batch = np.stack([np.asarray(obs[a]) for a in agents])
+                    actions, _ = model.predict(batch, deterministic=deterministic)
+                    if hasattr(env, "set_forecast_probabilities") and getattr(env, "channel", None) is not None:
+                        probs = announced_probabilities(model, batch, actions)
+                        for i, a in enumerate(agents):
+                            if probs is not None and a in env.forl_agents:
+                                env.set_forecast_probabilities(a, probs[i])
                 obs, rewards, _, _, infos = env.step({a: actions[i] for i, a in enumerate(agents)})
                 steps += 1
-                for a in agents:
-                    info = infos.get(a, {})
-                    ep_ret[a] += float(info.get("r_env", rewards.get(a, 0.0)))
-                    outcomes = info.get("forecast_hits")
-                    if outcomes is None and "forecast_errors" in info:
-                        outcomes, continuous = info["forecast_errors"], True
-                    for h, v in (outcomes or {}).items():
-                        hits[h] += float(v)
-                        counts[h] += 1
+                continuous |= _accumulate(agents, infos, rewards, ep_ret, hits, counts)
                 last_infos = infos
             returns.append(float(np.mean(list(ep_ret.values()))))
             lengths.append(steps)
@@ -105,3 +106,18 @@ def evaluate_policy(
     if metrics:
         result["episode_metrics"] = metrics
     return result
+
+
+def _accumulate(agents, infos, rewards, ep_ret, hits, counts) -> bool:
+    """Add one step's r_env and IF outcomes; return True if the outcomes were continuous errors."""
+    continuous = False
+    for a in agents:
+        info = infos.get(a, {})
+        ep_ret[a] += float(info.get("r_env", rewards.get(a, 0.0)))
+        outcomes = info.get("forecast_hits")
+        if outcomes is None and "forecast_errors" in info:
+            outcomes, continuous = info["forecast_errors"], True
+        for h, v in (outcomes or {}).items():
+            hits[h] += float(v)
+            counts[h] += 1
+    return continuous
