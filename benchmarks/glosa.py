@@ -13,6 +13,9 @@ Rows (``--rows`` picks a subset):
 ``forl5_glosa_ft``         FoRL L=5 fine-tuned with GLOSA on
 ``forl2_glosa_ft``         FoRL L=2, trained then fine-tuned with GLOSA on
 ``forl10_glosa_ft``        FoRL L=10, trained then fine-tuned with GLOSA on
+``forl10_glosa_ft_conf``   the L=10 fine-tuned model, forecast steps delivered only up to the
+                           first one the policy gives probability < ``--tau`` (the paper's
+                           suggested remedy for wrong long-horizon advice)
 ``fixed``                  the network's fixed-time program run by SUMO (``sumo_programs=static``)
 ``fixed_glosa``            + our GLOSA (receivers read SUMO's static plan)
 ``fixed_sumo_glosa``       + SUMO's ``device.glosa`` (probability 1, same range / min speed)
@@ -35,8 +38,7 @@ reused when present. Fine-tuning is ``forl_ma.agents.training.finetune`` (what `
 finetune RUN --env-kwargs '{"glosa": {...}}'`` runs) once the env takes ``glosa=``; until then
 the loaded model continues with SB3's ``set_env`` + ``learn`` on ``GlosaEnvFactory`` envs.
 
-Full run (2 training seeds × 8 trainings of 30k / 15k steps = 360k steps, 15 rows × 2 seeds ×
-4 evaluation episodes of 1200 s; estimated 30-45 min on 2 idle cores from the measured
+Full run (2 training seeds × 8 trainings of 30k / 15k steps = 360k steps, and 16 rows × 4 evaluation episodes of 1200 s; estimated 30-45 min on 2 idle cores from the measured
 component speeds — intersection_v0 ≈ 340-430 decisions/s per process without GLOSA and
 ≈ 210-220 with GLOSA on every vehicle, under a load average of ~5 — not yet timed end to end)::
 
@@ -68,12 +70,13 @@ import numpy as np
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 ROWS = ("ppo", "ppo_glosa", "ppo_glosa_ft", "forl5", "forl5_glosa", "forl5_glosa_ft", "forl2_glosa_ft",
-        "forl10_glosa_ft", "fixed", "fixed_glosa", "fixed_sumo_glosa", "plan1_glosa", "plan2_glosa", "plan5_glosa",
+        "forl10_glosa_ft", "forl10_glosa_ft_conf", "fixed", "fixed_glosa", "fixed_sumo_glosa", "plan1_glosa", "plan2_glosa", "plan5_glosa",
         "plan10_glosa")
 LABELS = {
     "ppo": "PPO", "ppo_glosa": "PPO + GLOSA", "ppo_glosa_ft": "PPO + GLOSA + FT",
     "forl5": "FoRL IF L=5", "forl5_glosa": "FoRL L=5 + GLOSA", "forl5_glosa_ft": "FoRL L=5 + GLOSA + FT",
     "forl2_glosa_ft": "FoRL L=2 + GLOSA + FT", "forl10_glosa_ft": "FoRL L=10 + GLOSA + FT",
+    "forl10_glosa_ft_conf": "FoRL L=10 + GLOSA + FT, conf. filter",
     "fixed": "fixed-time", "fixed_glosa": "fixed-time + GLOSA (ours)",
     "fixed_sumo_glosa": "fixed-time + SUMO device.glosa",
     "plan1_glosa": "fixed-time, L=1 announced + GLOSA", "plan2_glosa": "fixed-time, L=2 announced + GLOSA",
@@ -84,6 +87,7 @@ SPEC = {
     "ppo": ("ppo", False, False), "ppo_glosa": ("ppo", True, False), "ppo_glosa_ft": ("ppo", True, True),
     "forl5": ("forl5", False, False), "forl5_glosa": ("forl5", True, False), "forl5_glosa_ft": ("forl5", True, True),
     "forl2_glosa_ft": ("forl2", True, True), "forl10_glosa_ft": ("forl10", True, True),
+    "forl10_glosa_ft_conf": ("forl10", True, True),
     "fixed": (None, False, False), "fixed_glosa": (None, True, False), "fixed_sumo_glosa": (None, False, False),
     "plan1_glosa": ("plan1", True, False), "plan2_glosa": ("plan2", True, False), "plan5_glosa": ("plan5", True, False),
     "plan10_glosa": ("plan10", True, False),
@@ -189,8 +193,13 @@ def evaluate_row(row: str, model, a, glosa: dict, seed: int, recorder_window=Non
     """Per-episode metrics of one row (episodes reset with ``a.eval_seed + i``)."""
     from forl_ma.glosa import TrajectoryRecorder
 
+    from forl_ma.agents.evaluation import announced_probabilities
+
     base, glosa_on, _ = SPEC[row]
+    if row.endswith("_conf"):
+        glosa = {**glosa, "confidence_tau": a.tau}
     top, raw, system = eval_env(row, base, glosa_on, a, glosa)
+    publish_probs = system is not None and base is not None and base.startswith("forl")
     L = HORIZON.get(base, 1) if base else 1
     recorder = None
     if recorder_window is not None:
@@ -210,7 +219,13 @@ def evaluate_row(row: str, model, a, glosa: dict, seed: int, recorder_window=Non
                 elif model is None:
                     act = infos[TLS]["green_phase"]  # ignored: SUMO runs the light
                 else:
-                    act = model.predict(np.asarray(obs[TLS])[None], deterministic=True)[0][0]
+                    batch = np.asarray(obs[TLS])[None]
+                    acts = model.predict(batch, deterministic=True)[0]
+                    act = acts[0]
+                    if publish_probs:  # the policy's probability of each announced action
+                        probs = announced_probabilities(model, batch, np.asarray(acts).reshape(1, -1))
+                        if probs is not None:
+                            top.set_forecast_probabilities(TLS, probs[0])
                 obs, _, _, _, infos = top.step({TLS: act})
                 h = infos[TLS].get("forecast_hits", {})
                 if L in h:
@@ -228,6 +243,8 @@ def evaluate_row(row: str, model, a, glosa: dict, seed: int, recorder_window=Non
                 rec.update({k: em[k] for k in ("equipped_vehicles", "equipped_mean_waiting_time_s",
                                                "unequipped_mean_waiting_time_s", "glosa_advised_vehicle_s",
                                                "glosa_wrong_forecast_s")})
+                if em["glosa_messages"]:
+                    rec["mean_delivered_L"] = em["glosa_delivered_steps"] / em["glosa_messages"]
             out.append(rec)
     finally:
         top.close()
@@ -299,7 +316,7 @@ def checks(table: list[dict]) -> dict:
         out["forl5_glosa_ft_beats_ppo_waiting"] = by["forl5_glosa_ft"]["mean_waiting_time_s"] < by["ppo"]["mean_waiting_time_s"]
     if {"ppo", "ppo_glosa"} <= set(by):
         out["ppo_glosa_minus_ppo_waiting_s"] = by["ppo_glosa"]["mean_waiting_time_s"] - by["ppo"]["mean_waiting_time_s"]
-    for other in ("forl2_glosa_ft", "forl10_glosa_ft"):
+    for other in ("forl2_glosa_ft", "forl10_glosa_ft", "forl10_glosa_ft_conf"):
         if {other, "forl5_glosa_ft"} <= set(by):
             out[f"{other}_minus_forl5_ft_waiting_s"] = by[other]["mean_waiting_time_s"] - by["forl5_glosa_ft"]["mean_waiting_time_s"]
     return out
@@ -320,6 +337,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--lam", type=float, default=0.5)
     p.add_argument("--beta", type=float, default=1.0)
     p.add_argument("--glosa", default="{}", help="JSON overrides of the GLOSA config")
+    p.add_argument("--tau", type=float, default=0.6, help="confidence threshold of the *_conf row")
     p.add_argument("--plot-window", default="300,600", help="time window [s] of the time-space plots")
     p.add_argument("--out", default="results/glosa")
     p.add_argument("--smoke", action="store_true", help="tiny budgets: proves the pipeline, numbers meaningless")

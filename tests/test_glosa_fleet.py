@@ -372,3 +372,21 @@ def test_empty_group_has_nan_means():
         assert split["equipped"]["vehicles"] == split["all"]["vehicles"] > 0
     finally:
         env.close()
+
+
+def test_confidence_filter_shortens_what_the_fleet_receives():
+    delivered = {}
+    for tau in (None, 0.5):
+        env = make_env(episode_seconds=60)
+        try:
+            system = attach_glosa(env, {"confidence_tau": tau})
+            wrapper = FoRLWrapper(env, horizon=4, channel=env.forecast_channel, step_length=env.delta_t)
+            _, infos = wrapper.reset()
+            while wrapper.agents:
+                wrapper.set_forecast_probabilities("A0", [1.0, 0.9, 0.4, 0.9])  # step 2 unconfident
+                _, _, _, _, infos = wrapper.step({"A0": np.array([0, 0, 0, 0])})
+            s = system.fleet.stats
+            delivered[tau] = s["delivered_steps"] / s["messages"]
+        finally:
+            env.close()
+    assert delivered == {None: 4.0, 0.5: 2.0}  # cut before the first forecast step under tau

@@ -100,9 +100,13 @@ class GlosaFleet:
         #: counters of the episode: ``advised_vehicle_s`` (vehicle-seconds with a speed below
         #: v_max commanded), ``released`` (control handed back), ``wrong_forecast_s``
         #: (light-seconds whose delivered state was wrong), ``min_message_age_s`` (smallest
-        #: ``now - message.time`` of a message used; inf if none), ``equipped``/``departed``.
+        #: ``now - message.time`` of a message used; inf if none), ``equipped``/``departed``,
+        #: ``messages`` (forecast messages taken) and ``delivered_steps`` (their summed horizon:
+        #: ``delivered_steps / messages`` is the mean delivered L after horizon cap / confidence
+        #: filter).
         self.stats: dict[str, float] = {"advised_vehicle_s": 0, "released": 0, "wrong_forecast_s": 0,
-                                        "min_message_age_s": math.inf, "equipped": 0, "departed": 0}
+                                        "min_message_age_s": math.inf, "equipped": 0, "departed": 0,
+                                        "messages": 0, "delivered_steps": 0}
         if now is not None:
             self._note_greens(float(now))
 
@@ -127,7 +131,9 @@ class GlosaFleet:
             msg = self.channel.latest(self.receiver, tls, now)
             if msg is not None and msg is not view.message:
                 prev = hist.get(msg.time) if self._exact_prev[tls] else None
-                view.update(msg, previous_action=prev)
+                if view.update(msg, previous_action=prev):
+                    self.stats["messages"] += 1
+                    self.stats["delivered_steps"] += msg.horizon
             tl = view.timeline(now) if view.message is not None else None
             # was the delivered state of the last second right?
             shown = None
