@@ -118,3 +118,21 @@ def test_traci_backend_runs_and_closes():
     from test_tsc_helpers import pid_alive
 
     assert not pid_alive(pid)
+
+
+def test_rgb_array_render_is_headless_top_down_picture():
+    from forl_ma.envs import intersection_v0
+
+    env = intersection_v0.parallel_env(render_mode="rgb_array", episode_seconds=60)
+    try:
+        env.reset(seed=0)
+        for _ in range(10):
+            env.step({a: 0 for a in env.agents})
+        frame = env.render()
+        assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+        assert frame.std() > 0  # not a blank image
+        # signal colours appear: phase 0 gives some links green (the N-S through movement)
+        greenish = (frame[..., 1] > 120) & (frame[..., 0] < 80) & (frame[..., 2] < 110)
+        assert greenish.sum() > 10
+    finally:
+        env.close()

@@ -50,7 +50,7 @@ def test_bad_options():
     with pytest.raises(ValueError, match="traci"):
         intersection_v0.parallel_env(render_mode="human")
     with pytest.raises(ValueError, match="render_mode"):
-        intersection_v0.parallel_env(render_mode="rgb_array")
+        intersection_v0.parallel_env(render_mode="ascii")
     with pytest.raises(ValueError, match="unknown traffic light"):
         intersection_v0.parallel_env(sumo_programs={"Z": "actuated"})
 

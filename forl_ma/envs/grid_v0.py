@@ -12,28 +12,20 @@ All keyword options of :class:`forl_ma.envs.tsc.TSCParallelEnv` apply.
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from forl_ma.envs.tsc.parallel_env import TSCParallelEnv
+from forl_ma.envs.tsc.shipped import ShippedNetworkEnv, shipped_files
 
-DATA_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "grid")
-NET_FILE = os.path.join(DATA_DIR, "grid.net.xml")
-ROUTE_FILE = os.path.join(DATA_DIR, "grid.rou.xml")
+NET_FILE, ROUTE_FILE = shipped_files("grid")
 
 
-class raw_env(TSCParallelEnv):  # noqa: N801 - PettingZoo naming convention
+class raw_env(ShippedNetworkEnv):  # noqa: N801 - PettingZoo naming convention
     """grid_v0 as a PettingZoo ParallelEnv (see module docstring)."""
 
-    metadata = {"name": "grid_v0", "render_modes": ["human"], "is_parallelizable": True}
-
-    def __init__(self, **kwargs: Any) -> None:
-        kwargs.setdefault("net_file", NET_FILE)
-        if "demand" not in kwargs or kwargs["demand"] is None:
-            kwargs.setdefault("route_file", ROUTE_FILE)
-        super().__init__(**kwargs)
+    metadata = {"name": "grid_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True}
+    NETWORK = "grid"
 
 
 def parallel_env(**kwargs: Any) -> raw_env:

@@ -21,7 +21,7 @@ from forl_ma.envs.tsc.parallel_env import TSCParallelEnv
 class raw_env(TSCParallelEnv):  # noqa: N801 - PettingZoo naming convention
     """:class:`TSCParallelEnv` under the name ``tsc_v0``."""
 
-    metadata = {"name": "tsc_v0", "render_modes": ["human"], "is_parallelizable": True}
+    metadata = {"name": "tsc_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True}
 
     def __init__(self, net_file: str, route_file: str | None = None, **kwargs: Any) -> None:
         kwargs.setdefault("yellow_time", None)

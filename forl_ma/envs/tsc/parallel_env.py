@@ -109,7 +109,7 @@ class TSCParallelEnv(ParallelEnv):
         Extra ``-a`` files and raw SUMO options.
     """
 
-    metadata = {"name": "tsc_v0", "render_modes": ["human"], "is_parallelizable": True}
+    metadata = {"name": "tsc_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True}
 
     def __init__(
         self,
@@ -175,6 +175,8 @@ class TSCParallelEnv(ParallelEnv):
         self._tmpdir: str | None = None
 
         net = read_net(self.net_file)
+        self._net = net
+        self._renderer = None
         #: agent id → :class:`TrafficSignal` (static description + per-episode dynamics).
         self.signals: dict[str, TrafficSignal] = build_signals(
             net, self.net_file, tls_ids=tls_ids, delta_t=delta_t, yellow_time=yellow_time,
@@ -490,9 +492,17 @@ class TSCParallelEnv(ParallelEnv):
             self.sim.close()
             self.sim = None
 
-    def render(self) -> None:
-        """``"human"``: sumo-gui draws itself while the simulation runs; nothing to return."""
-        return None
+    def render(self) -> np.ndarray | None:
+        """``"human"``: sumo-gui draws itself while the simulation runs; nothing to return.
+        ``"rgb_array"``: a headless top-down picture (H, W, 3) uint8 of lanes, vehicles coloured
+        by speed and signal states (:mod:`forl_ma.envs.tsc.rendering`)."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            from forl_ma.envs.tsc.rendering import TopDownRenderer
+
+            self._renderer = TopDownRenderer(self._net)
+        return self._renderer.render(self.conn, self.signals)
 
     def close(self) -> None:
         """Close SUMO (kills the traci child) and delete temporary files. Idempotent."""
