@@ -116,7 +116,8 @@ def test_glosa_changes_the_outcome_and_penetration_zero_changes_nothing():
         finally:
             env.close()
     off, p0, p1 = out["off"][0], out["p0"][0], out["p1"][0]
-    assert p0 == off  # nobody equipped: bit-identical simulation
+    assert {k: p0[k] for k in off} == off  # nobody equipped: bit-identical simulation
+    assert p0["unequipped_vehicles"] == off["vehicles"] and p0["equipped_vehicles"] == 0
     assert out["p0"][1].fleet.stats["advised_vehicle_s"] == 0
     assert p1["stops_per_vehicle"] < off["stops_per_vehicle"]
     assert p1["mean_waiting_time_s"] != off["mean_waiting_time_s"]
@@ -332,7 +333,8 @@ def test_traci_backend_gives_the_same_advice():
         finally:
             env.close()
     assert stats[0] == stats[1] and stats[0]["advised_vehicle_s"] > 0
-    assert metrics[0] == metrics[1]
+    finite = [{k: v for k, v in m.items() if v == v} for m in metrics]  # NaN != NaN (no per-vehicle CO2)
+    assert finite[0] == finite[1] and set(metrics[0]) == set(metrics[1])
 
 
 class _EnvWithGlosaOption(intersection_v0.raw_env):
