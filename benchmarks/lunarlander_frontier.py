@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from forl_ma.agents.evaluation import evaluate_policy
-from forl_ma.agents.training import EnvFactory, TrainConfig, load_run, train
+from forl_ma.agents.training import EnvFactory, TrainConfig, finetune, load_run, train
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 #: (name, method, kappa, lam): the paper sweeps κ for RC and λ for LC; RC+LC combines them.
@@ -34,10 +34,30 @@ SETTINGS = [
 ]
 
 
+#: Second stage (``--extend STEPS``): continue finished runs for STEPS more steps, so every
+#: agent gets the same doubled budget; (name, first-stage run, overrides of the FoRL weights).
+EXTENSIONS = [
+    ("ppo_x2", "ppo", {}),
+    ("forl_rc+lc_k0.05_l0.5_x2", "forl_rc+lc_k0.05_l0.5", {}),
+    ("forl_rc+lc_k0.05to0.2_l0.5_x2", "forl_rc+lc_k0.05_l0.5", {"kappa": 0.2}),
+]
+
+
+def _finished(run_dir: Path) -> bool:
+    return (run_dir / "model.zip").exists() and json.loads((run_dir / "run.json").read_text()).get("status") == "completed"
+
+
 def run_one(args: tuple) -> dict:
     name, method, kappa, lam, timesteps, seed, out, episodes = args
     run_dir = Path(out) / name
-    if not (run_dir / "model.zip").exists() or json.loads((run_dir / "run.json").read_text()).get("status") != "completed":
+    if isinstance(method, tuple):  # an extension: ("extend", base run name, overrides)
+        _, base, overrides = method
+        if not _finished(run_dir):
+            if (run_dir / "model.zip").exists():
+                (run_dir / "model.zip").unlink()
+            print(f"[{name}] continuing {base} for {timesteps:,} steps with {overrides or 'the same settings'}", flush=True)
+            finetune(Path(out) / base, run_dir, timesteps, overrides=overrides, progress_bar=False, print_every_s=60)
+    elif not _finished(run_dir):
         if (run_dir / "model.zip").exists():
             (run_dir / "model.zip").unlink()
         cfg = TrainConfig(env="lunarlander_v0", method=method, horizon=5, kappa=kappa, lam=lam, beta=1.0,
@@ -45,12 +65,13 @@ def run_one(args: tuple) -> dict:
         print(f"[{name}] training {timesteps:,} steps", flush=True)
         train(cfg, run_dir, progress_bar=False, print_every_s=60)
     config, model = load_run(run_dir)
+    method = config.method
     factory = EnvFactory.from_config(config)
     result = evaluate_policy(model, factory, episodes=episodes, deterministic=True, seed=10_000 + seed)
     run_info = json.loads((run_dir / "run.json").read_text())
     row = {
         "name": name, "method": method, "kappa": config.kappa, "lam": config.lam, "horizon": config.horizon if config.forl else None,
-        "timesteps": run_info.get("timesteps"), "train_steps_per_s": run_info.get("steps_per_s"), "seed": seed,
+        "timesteps": run_info.get("timesteps"), "init_from": config.init_from, "train_steps_per_s": run_info.get("steps_per_s"), "seed": seed,
         "episodes": episodes, "r_env": result["r_env_mean"], "r_env_std": result["r_env_std"],
         "IF_2": result.get("IF", {}).get(2), "IF_5": result.get("IF", {}).get(5),
     }
@@ -67,14 +88,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--out", default="results/lunarlander_frontier")
     p.add_argument("--only", nargs="*", help="names of settings to run (default all)")
+    p.add_argument("--extend", type=int, default=0, metavar="STEPS",
+                   help="also continue the EXTENSIONS' first-stage runs for STEPS more steps each")
     a = p.parse_args(argv)
     settings = [s for s in SETTINGS if not a.only or s[0] in a.only]
     jobs = [(n, m, k, l, a.timesteps, a.seed, a.out, a.episodes) for n, m, k, l in settings]
+    if a.extend:
+        jobs += [(n, ("extend", base, ov), None, None, a.extend, a.seed, a.out, a.episodes)
+                 for n, base, ov in EXTENSIONS if not a.only or n in a.only]
     t0 = time.time()
     with mp.get_context("forkserver").Pool(a.jobs) as pool:
         rows = pool.map(run_one, jobs, chunksize=1)
-    ppo = next((r for r in rows if r["method"] == "ppo"), None)
-    for r in rows:
+    for r in rows:  # compare with the PPO run of the same budget
+        ppo = next((p for p in rows if p["method"] == "ppo" and p["timesteps"] == r["timesteps"]), None)
         r["r_env_share_of_ppo"] = (r["r_env"] / ppo["r_env"]) if ppo and ppo["r_env"] > 0 else None
     out = Path(a.out)
     write_csv_atomic(out / "frontier.csv", rows)
@@ -87,11 +113,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def print_table(rows: list[dict]) -> None:
-    fmt = "{:<24} {:>7} {:>6} {:>9} {:>8} {:>8} {:>8} {:>9}"
-    print(fmt.format("run", "kappa", "lam", "r_env", "±std", "IF(2)%", "IF(5)%", "%PPO"))
+    fmt = "{:<30} {:>9} {:>6} {:>5} {:>9} {:>7} {:>7} {:>7} {:>6}"
+    print(fmt.format("run", "steps", "kappa", "lam", "r_env", "±std", "IF(2)%", "IF(5)%", "%PPO"))
     for r in rows:
         pct = lambda v: "-" if v is None else f"{100 * v:.1f}"
-        print(fmt.format(r["name"], r["kappa"], r["lam"], f"{r['r_env']:.1f}", f"{r['r_env_std']:.1f}",
+        print(fmt.format(r["name"], f"{r['timesteps']:,}", r["kappa"], r["lam"], f"{r['r_env']:.1f}", f"{r['r_env_std']:.1f}",
                          pct(r["IF_2"]), pct(r["IF_5"]), pct(r["r_env_share_of_ppo"])))
 
 

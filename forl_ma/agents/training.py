@@ -269,15 +269,30 @@ def train(
     return run_dir
 
 
-def finetune(run_dir: str | Path, out_dir: str | Path, timesteps: int, env_kwargs: dict | None = None, **train_kwargs) -> Path:
-    """Continue training the run in ``run_dir`` under changed env options (e.g. GLOSA vehicles
-    active, paper section 5: the agent's own forecasts now change the dynamics P → P').
+def finetune(
+    run_dir: str | Path,
+    out_dir: str | Path,
+    timesteps: int,
+    env_kwargs: dict | None = None,
+    overrides: dict | None = None,
+    **train_kwargs,
+) -> Path:
+    """Continue training the run in ``run_dir`` for ``timesteps`` more steps under changed env
+    options (e.g. GLOSA vehicles active, paper section 5: the agent's own forecasts now change
+    the dynamics P → P') or changed FoRL weights (``overrides={"kappa": 0.2}``; ``lam`` and
+    ``beta`` also reach the loaded model). Horizon, method and network cannot change.
 
-    The new run's ``config.json`` records ``init_from`` and the merged ``env_kwargs``.
+    The new run's ``config.json`` records ``init_from`` and the merged settings.
     """
     config, model = load_run(run_dir)
+    overrides = dict(overrides or {})
+    frozen = {"horizon", "method", "algo", "net_arch", "env", "feedback"} & set(overrides)
+    if frozen:
+        raise ValueError(f"fine-tuning cannot change {sorted(frozen)} (the model's spaces depend on them)")
     new = dataclasses.replace(config, env_kwargs={**config.env_kwargs, **(env_kwargs or {})}, timesteps=int(timesteps),
-                              init_from=str(run_dir))
+                              init_from=str(run_dir), **overrides)
+    if config.forl:
+        model.lam, model.forecast_beta = new.lam, new.beta
     return train(new, out_dir, model=model, **train_kwargs)
 
 
