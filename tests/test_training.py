@@ -192,3 +192,16 @@ def test_evaluate_policy_runs_scripted_controllers_with_their_infos():
     assert res["r_env_mean"] == 3.0 and res["episode_length_mean"] == 3
     assert seen[:4] == ["reset", 0.0, 3.0, 6.0]  # controllers see the reset info, then each step's
     assert all(a["d"] == 2 for a in env.received)
+
+
+def test_finetune_overrides_forl_weights_but_not_spaces(tmp_path):
+    from forl_ma.agents.training import finetune
+
+    base = train(TrainConfig(method="rc+lc", horizon=2, kappa=0.05, lam=0.5, timesteps=128, **TINY), tmp_path / "b",
+                 print_every_s=None)
+    ft = finetune(base, tmp_path / "f", 128, overrides={"kappa": 0.2, "lam": 1.0}, print_every_s=None)
+    cfg, model = load_run(ft)
+    assert (cfg.kappa, cfg.lam, model.lam) == (0.2, 1.0, 1.0)
+    with pytest.raises(ValueError, match="horizon"):
+        finetune(base, tmp_path / "g", 128, overrides={"horizon": 3})
+    assert not (tmp_path / "g").exists()
