@@ -16,6 +16,25 @@ FoRL run folders there with horizon 5, the one with the largest κ whose evaluat
 (``eval.json``) keeps ≥ 90 % of PPO's (the paper's Table 1 rule); without evaluations, the
 largest κ. Nothing is trained unless ``--train-missing STEPS`` is given.
 
+Last measured (2-core CPU shared with training; 1M-step runs of benchmarks/lunarlander_frontier.py;
+20k/5k/5k transitions; paper Transformer, max 8 epochs, patience 2 -- SAP was still improving at
+epoch 8, so absolute values are below a full-budget run; % of test steps)::
+
+    run                      h   IF    SAP  SAP_IS  WMU    Q      C    r_env (20 ep.)
+    ppo                      2   /    67.5  69.6   76.5   0.528  1.483  259
+                             5   /    23.2  23.2   26.1
+                            10   /    11.9  11.9   12.2
+    forl_rc+lc_k0.02_l0.5    2  76.1  69.8  77.0   87.5   0.380  1.544  263
+                             5  27.3  28.3  31.8   37.4
+                            10   /    12.4  12.9   13.6
+    forl_rc+lc_k0.05_l0.5    2  93.7  81.0   -      -     0.292  1.224  279   (SAP only, CLI)
+                             5  52.1  50.1
+                            10   /    27.9
+    state visitation, SAP_IS(PPO) full vs matched to FoRL k0.02 states:
+        h=2 69.6 / 82.2, h=5 23.2 / 28.2, h=10 11.9 / 12.8  (matched is *higher* here, unlike Table 2)
+    TSC intersection_v0, 10k/3k/3k, 6 epochs: fixed_time SAP(2/5/10) = 99.5 / 99.3 / 98.8, C 0.157;
+        max_pressure 48.3 / 5.3 / 0.0, C 1.915 (WMU, Q skipped: controllers act on info, not obs)
+
 Writes ``results/probes/{probes.json,probes.csv}`` (and the recorded datasets under
 ``results/probes/data/`` with ``--keep-data``).
 """
