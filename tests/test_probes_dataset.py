@@ -1,5 +1,10 @@
 """Recording (plain and FoRL agents), dataset save/load, history windows, bad inputs."""
 
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(__file__))  # the shared fakes live beside the tests
+
 import json
 
 import numpy as np

@@ -3,6 +3,11 @@
 These use a small Transformer (the paper's architecture with fewer/narrower layers) so the
 suite stays fast on two CPU cores; the end-to-end test runs the paper configuration."""
 
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(__file__))  # the shared fakes live beside the tests
+
 import math
 
 import numpy as np

@@ -1,5 +1,10 @@
 """Lipschitz proxy Q on policies with known constants; nearest-neighbour state-visitation test."""
 
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(__file__))  # the shared fakes live beside the tests
+
 import math
 
 import numpy as np
