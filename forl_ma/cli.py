@@ -9,27 +9,17 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from forl_ma.agents.training import ALGOS, METHODS, TrainConfig
-
-
-def _json_dict(text: str) -> dict:
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"not valid JSON: {exc}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError("must be a JSON object, e.g. '{\"continuous\": true}'")
-    return value
+from forl_ma.utils.cli_args import json_object
 
 
 def _add_train(sub) -> None:
     p = sub.add_parser("train", help="train PPO or a FoRL agent; writes a run folder")
     p.add_argument("--env", default="lunarlander_v0", help="registered env name (see forl_ma.envs.ENV_MODULES)")
-    p.add_argument("--env-kwargs", type=_json_dict, default={}, help="JSON object of env options")
+    p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON object of env options")
     p.add_argument("--method", choices=METHODS, default="rc+lc")
     p.add_argument("--algo", choices=ALGOS, default="ppo")
     p.add_argument("-L", "--horizon", type=int, default=5, help="forecast horizon L (executed action included)")
@@ -42,7 +32,7 @@ def _add_train(sub) -> None:
     p.add_argument("--n-envs", type=int, default=None, help="parallel env copies (default per env)")
     p.add_argument("--subprocess", action=argparse.BooleanOptionalAction, default=None,
                    help="one worker process per env copy (default: on for SUMO envs, which libsumo needs)")
-    p.add_argument("--algo-kwargs", type=_json_dict, default={}, help="JSON object of SB3 hyperparameters")
+    p.add_argument("--algo-kwargs", type=json_object, default={}, help="JSON object of SB3 hyperparameters")
     p.add_argument("--out", required=True, help="run folder to create")
 
 
@@ -52,14 +42,14 @@ def _add_evaluate(sub) -> None:
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--stochastic", action="store_true", help="sample actions instead of the mode")
     p.add_argument("--seed", type=int, default=10_000)
-    p.add_argument("--env-kwargs", type=_json_dict, default={}, help="JSON env options overriding the run's")
+    p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON env options overriding the run's")
     p.add_argument("--json", default=None, help="output file (default RUN/eval.json)")
 
 
 def _add_finetune(sub) -> None:
     p = sub.add_parser("finetune", help="continue training a run under changed env options (e.g. GLOSA on)")
     p.add_argument("run", help="run folder made by `forl-ma train`")
-    p.add_argument("--env-kwargs", type=_json_dict, default={}, help="JSON env options merged into the run's")
+    p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON env options merged into the run's")
     p.add_argument("--timesteps", type=int, required=True)
     p.add_argument("--out", required=True, help="run folder to create")
 
@@ -125,12 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="the main job: train and compare PPO and FoRL on the shipped default")
     p.add_argument("--out", default="results/demo")
     p.add_argument("--timesteps", type=int, default=None, help="training budget per agent (default: the demo's)")
-    try:
-        from forl_ma.probes.cli import add_probe_parser
-    except ImportError:
-        add_probe_parser = None
-    if add_probe_parser is not None:
-        add_probe_parser(sub)
+    from forl_ma.probes.cli import add_probe_parser
+
+    add_probe_parser(sub)
     return parser
 
 

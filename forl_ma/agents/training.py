@@ -244,7 +244,7 @@ def train(
         else:
             model.set_env(vec_env)
         steps0 = model.num_timesteps
-        callback = ForecastMetricsCallback(run_dir, None if progress_bar else print_every_s, config.timesteps)
+        callback = ForecastMetricsCallback(run_dir, None if progress_bar else print_every_s, steps0 + config.timesteps)
         try:
             model.learn(config.timesteps, callback=callback, progress_bar=progress_bar, tb_log_name="run",
                         reset_num_timesteps=steps0 == 0)

@@ -24,7 +24,6 @@ import traceback
 from typing import Any, Callable, Sequence
 
 import numpy as np
-from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 

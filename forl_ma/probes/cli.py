@@ -16,22 +16,13 @@ Wiring (forl_ma/cli.py): ``add_probe_parser(subparsers)`` adds the sub-command;
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
+from forl_ma.utils.cli_args import json_object
+
 __all__ = ["add_probe_parser", "run_probe"]
-
-
-def _json_dict(text: str) -> dict:
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"not valid JSON: {exc}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError("must be a JSON object")
-    return value
 
 
 def _positive(text: str) -> int:
@@ -51,7 +42,7 @@ def add_probe_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("targets", nargs="+", metavar="RUN_OR_CONTROLLER",
                    help="run folder (config.json + model.zip), SB3 model .zip, or controller:NAME")
     p.add_argument("--env", default=None, help="env name (needed for model zips and controllers)")
-    p.add_argument("--env-kwargs", type=_json_dict, default={}, help="JSON object of env options")
+    p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON object of env options")
     p.add_argument("--horizons", type=_positive, nargs="+", default=[2, 5, 10], help="forecast horizons h")
     p.add_argument("--train", type=_positive, default=100_000, help="training transitions (env steps)")
     p.add_argument("--val", type=_positive, default=50_000, help="validation transitions")

@@ -52,7 +52,6 @@ class TopDownRenderer:
     def render(self, conn: Any, signals: dict, max_speed: float = 15.0) -> np.ndarray:
         if not self._zoomed:
             self._zoom(signals)
-        import matplotlib
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.collections import LineCollection
         from matplotlib.figure import Figure

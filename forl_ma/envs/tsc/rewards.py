@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-import numpy as np
 
 from forl_ma.envs.tsc.measurements import SignalMeasurement
 
