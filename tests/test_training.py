@@ -205,3 +205,24 @@ def test_finetune_overrides_forl_weights_but_not_spaces(tmp_path):
     with pytest.raises(ValueError, match="horizon"):
         finetune(base, tmp_path / "g", 128, overrides={"horizon": 3})
     assert not (tmp_path / "g").exists()
+
+
+def test_sigterm_during_training_closes_the_run_folder(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "term"
+    proc = subprocess.Popen([sys.executable, "-m", "forl_ma.cli", "train", "--method", "rc", "-L", "2",
+                             "--timesteps", "10000000", "--n-envs", "1", "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    while not (out / "metrics.json").exists() and time.time() < deadline:  # training has started
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 130
+    status = json.loads((out / "run.json").read_text())
+    assert status["status"] == "interrupted" and (out / "model.zip").exists()
+    assert not [p for p in os.listdir(out) if p.startswith(".")]

@@ -3,9 +3,9 @@
 A run folder holds ``config.json`` (the exact :class:`TrainConfig`), ``run.json`` (status,
 timesteps, steps/s, command), ``metrics.csv``/``metrics.json`` (one row per rollout, see
 :class:`~forl_ma.agents.callbacks.ForecastMetricsCallback`), ``tb/`` (TensorBoard) and
-``model.zip``. Every file is written to a temporary name and renamed, so an interrupted run
-leaves complete files only: ``run.json`` then says ``"status": "interrupted"`` and ``model.zip``
-holds the policy as it was when interrupted.
+``model.zip``. Every file is written to a temporary name and renamed, so an interrupted run (Ctrl-C or
+SIGTERM) leaves complete files only: ``run.json`` then says ``"status": "interrupted"`` and
+``model.zip`` holds the policy as it was when interrupted.
 
 Methods (paper section 4): ``ppo`` (plain SB3 PPO on the raw env, no forecasts), ``rc``
 (FoRL wrapper with κ, λ = 0), ``lc`` (κ = 0, λ > 0), ``rc+lc`` (both).
@@ -18,10 +18,13 @@ counts the floating-point order may differ and results drift.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -209,6 +212,24 @@ def save_model_atomic(model, path: str | Path) -> Path:
     return path
 
 
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """Treat SIGTERM (``kill``, a CI or batch-system stop) like Ctrl-C while training, so the
+    run folder is closed properly (model saved, ``run.json`` says "interrupted")."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def train(
     config: TrainConfig,
     run_dir: str | Path,
@@ -246,8 +267,9 @@ def train(
         steps0 = model.num_timesteps
         callback = ForecastMetricsCallback(run_dir, None if progress_bar else print_every_s, steps0 + config.timesteps)
         try:
-            model.learn(config.timesteps, callback=callback, progress_bar=progress_bar, tb_log_name="run",
-                        reset_num_timesteps=steps0 == 0)
+            with _sigterm_as_interrupt():
+                model.learn(config.timesteps, callback=callback, progress_bar=progress_bar, tb_log_name="run",
+                            reset_num_timesteps=steps0 == 0)
             status["status"] = "completed"
         except KeyboardInterrupt:
             status["status"] = "interrupted"
