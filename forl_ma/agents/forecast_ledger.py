@@ -45,24 +45,37 @@ class ForecastLedger:
         self.kappa = kappa
         self.beta = beta
         self.discrete = discrete
-        # (forecasts of step s for s+1..s+L-1, running match flag or running error); newest first
+        # eq. 8's weights κ β^{k-1} for k = 1..L-1, computed once
+        self._weights = [kappa * beta ** (k - 1) for k in range(1, horizon)]
+        # [forecasts of step s for s+1..s+L-1, running match flag or running error]; newest first
         self._past: deque[list] = deque(maxlen=max(horizon - 1, 0))
 
     def reset(self) -> None:
         self._past.clear()
 
-    def record(self, executed: np.ndarray | int, forecasts: np.ndarray) -> tuple[float, dict[int, bool | float]]:
-        """Register step t: ``executed`` = A_t, ``forecasts`` = (Â^{(1)}_t, …, Â^{(L-1)}_t)."""
-        mismatches: list[float] = []
+    def record(self, executed, forecasts) -> tuple[float, dict[int, bool | float]]:
+        """Register step t: ``executed`` = A_t, ``forecasts`` = (Â^{(1)}_t, …, Â^{(L-1)}_t).
+
+        Discrete actions may come as ints / int sequences (fastest) or numpy arrays;
+        continuous ones as arrays of shape (d,) and (L-1, d).
+        """
         resolved: dict[int, bool | float] = {}
-        for k, entry in enumerate(self._past, start=1):  # entry made at t-k
-            m = mismatch(entry[0][k - 1], executed, self.discrete)
-            mismatches.append(m)
-            if self.discrete:
-                entry[1] = entry[1] and m == 0.0
-            else:
+        penalty = 0.0
+        if self.discrete:
+            executed = int(executed)
+            for k, entry in enumerate(self._past, start=1):  # entry made at t-k
+                if entry[0][k - 1] != executed:
+                    penalty += self._weights[k - 1]
+                    entry[1] = False
+                resolved[k + 1] = entry[1]
+            if self.horizon > 1:
+                self._past.appendleft([[int(f) for f in forecasts], True])
+        else:
+            for k, entry in enumerate(self._past, start=1):
+                m = mismatch(entry[0][k - 1], executed, False)
+                penalty += self._weights[k - 1] * m
                 entry[1] += m
-            resolved[k + 1] = entry[1]
-        if self.horizon > 1:
-            self._past.appendleft([forecasts, True if self.discrete else 0.0])
-        return rc_reward(mismatches, self.kappa, self.beta), resolved
+                resolved[k + 1] = entry[1]
+            if self.horizon > 1:
+                self._past.appendleft([np.asarray(forecasts), 0.0])
+        return -penalty, resolved

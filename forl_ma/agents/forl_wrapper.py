@@ -201,15 +201,18 @@ class FoRLWrapper(BaseParallelWrapper):
         arr = np.asarray(action)
         if st.primitive.discrete:
             n = st.primitive.size
-            ok = arr.size == self.horizon and arr.dtype.kind in "iuf"
-            if ok and arr.dtype.kind == "f":
+            if arr.dtype.kind == "f":
                 if not np.all(np.isfinite(arr)):
                     raise ValueError(f"action for agent {agent!r} contains NaN or inf: {arr}")
-                ok = bool(np.all(arr == np.round(arr)))
-            full = arr.astype(np.int64).reshape(-1) if ok else None
-            if not ok or full.min() < 0 or full.max() >= n:
+                if not np.all(arr == np.round(arr)):
+                    raise ValueError(f"action for agent {agent!r} must be integers, got {arr}")
+            elif arr.dtype.kind not in "iu":
                 raise ValueError(f"action {arr!r} for agent {agent!r} is outside its space {st.action_space}")
-            return int(full[0]), full[1:], full
+            values = arr.reshape(-1).tolist()
+            if len(values) != self.horizon or min(values) < 0 or max(values) >= n:
+                raise ValueError(f"action {arr!r} for agent {agent!r} is outside its space {st.action_space}")
+            values = [int(v) for v in values]
+            return values[0], values[1:], np.array(values, dtype=np.int64)
         if arr.dtype.kind not in "iuf" or arr.size != self.horizon * st.primitive.size:
             raise ValueError(f"action {arr!r} for agent {agent!r} is outside its space {st.action_space}")
         flat = arr.astype(st.primitive.space.dtype).reshape(-1)

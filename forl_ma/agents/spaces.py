@@ -82,7 +82,7 @@ def encode_feedback(forecasts: np.ndarray | None, primitive: PrimitiveAction, ho
     """Encode the L-1 forecasts of the previous step for eq. 7.
 
     Args:
-        forecasts: ``None`` right after reset, else shape (L-1,) ints (discrete) or (L-1, d).
+        forecasts: ``None`` right after reset, else L-1 ints (discrete; any sequence) or (L-1, d).
     Returns:
         shape ((L-1)·n,) one-hot (discrete) or ((L-1)·d,) raw values; zeros for ``None``.
     """
@@ -90,8 +90,8 @@ def encode_feedback(forecasts: np.ndarray | None, primitive: PrimitiveAction, ho
     if forecasts is None or horizon == 1:
         return out
     if primitive.discrete:
-        idx = np.arange(horizon - 1) * primitive.size + np.asarray(forecasts, dtype=np.int64)
-        out[idx] = 1.0
+        n = primitive.size
+        out[[k * n + int(f) for k, f in enumerate(forecasts)]] = 1.0
     else:
         out[:] = np.asarray(forecasts, dtype=np.float32).reshape(-1)
     return out
