@@ -72,8 +72,9 @@ class _ForecastLossMixin:
 
     def _add_forecast_loss(self, loss: th.Tensor, rollout_data, distribution, stats: dict) -> th.Tensor:
         """Return ``loss + λ · L_forecast`` (eq. 10) for one minibatch; collect logging stats."""
-        with th.no_grad():  # entropy of the executed head only, for logging
-            stats["entropy_executed"].append(executed_entropy(distribution, self.horizon).mean().item())
+        if not stats["entropy_executed"]:  # entropy of the executed head, logged from one minibatch
+            with th.no_grad():
+                stats["entropy_executed"].append(executed_entropy(distribution, self.horizon).mean().item())
         if self.lam == 0 or self.horizon == 1:
             return loss
         lc, per_k = forecast_loss(
@@ -84,7 +85,7 @@ class _ForecastLossMixin:
         return loss + self.lam * lc
 
     def _log_forecast(self, stats: dict) -> None:
-        self.logger.record("train/entropy_executed", float(np.mean(stats["entropy_executed"])))
+        self.logger.record("train/entropy_executed", float(np.mean(stats["entropy_executed"])))  # first minibatch
         if stats["forecast_loss"]:
             self.logger.record("train/forecast_loss", float(np.mean(stats["forecast_loss"])))
             for k, v in enumerate(th.stack(stats["per_k"]).mean(dim=0).tolist(), start=1):

@@ -79,8 +79,7 @@ def forecast_loss(
         mean = distribution.distribution.mean.reshape(-1, horizon, d)[:, 1:]  # (B, L-1, d)
         per_sample = ((mean - targets) ** 2).sum(dim=-1)  # (B, L-1)
     else:
-        logits = forecast_logits(distribution, horizon)[:, 1:]  # (B, L-1, n)
-        logp = th.log_softmax(logits, dim=-1)
+        logp = forecast_logits(distribution, horizon)[:, 1:]  # (B, L-1, n), normalised log-probs
         per_sample = -logp.gather(-1, targets.long().unsqueeze(-1)).squeeze(-1)  # (B, L-1)
     counts = maskf.sum(dim=0)
     per_k = (per_sample * maskf).sum(dim=0) / counts.clamp(min=1.0)
@@ -89,7 +88,8 @@ def forecast_loss(
 
 
 def forecast_logits(distribution: Distribution, horizon: int) -> th.Tensor:
-    """Logits of every head of a multi-categorical distribution, shape (B, L, n)."""
+    """Normalised logits (log-probabilities) of every head of a multi-categorical
+    distribution, shape (B, L, n); torch's ``Categorical`` stores them normalised."""
     joint = getattr(distribution, "joint", None)
     if joint is not None:
         return joint.logits
@@ -102,6 +102,5 @@ def executed_entropy(distribution: Distribution, horizon: int) -> th.Tensor:
         ent = distribution.distribution.entropy()  # (B, L·d)
         d = ent.shape[-1] // horizon
         return ent[:, :d].sum(dim=-1)
-    logits = forecast_logits(distribution, horizon)[:, 0]
-    logp = th.log_softmax(logits, dim=-1)
+    logp = forecast_logits(distribution, horizon)[:, 0]
     return -(logp.exp() * logp).sum(dim=-1)
