@@ -30,6 +30,10 @@ epoch 8, so absolute values are below a full-budget run; % of test steps)::
     forl_rc+lc_k0.05_l0.5    2  93.7  81.0   -      -     0.292  1.224  279   (SAP only, CLI)
                              5  52.1  50.1
                             10   /    27.9
+    pure RC (kappa 0.05, lam 0, r_env 165) vs PPO, same run, predictors capped at 90 s each
+    (--runs ppo=... forl_rc=results/lunarlander_frontier/forl_rc_k0.05 --max-train-seconds 90):
+        SAP(2/5/10) 63.6/36.5/24.5 vs 55.0/18.3/11.8, SAP_IS 79.3/43.4/25.9 vs 65.8/22.3/11.8,
+        WMU 94.2/56.9/19.7 vs 76.5/26.1/12.2, Q 0.274 vs 0.528, C 1.408 vs 1.483
     state visitation, SAP_IS(PPO) full vs matched to FoRL k0.02 states:
         h=2 69.6 / 82.2, h=5 23.2 / 28.2, h=10 11.9 / 12.8  (matched is *higher* here, unlike Table 2)
     TSC intersection_v0, 10k/3k/3k, 6 epochs: fixed_time SAP(2/5/10) = 99.5 / 99.3 / 98.8, C 0.157;
