@@ -48,6 +48,10 @@ class _ForecastLossMixin:
 
     policy_aliases = {"MlpPolicy": FoRLActorCriticPolicy}
 
+    def __init__(self, policy, env, horizon: int | None = None, lam: float = 0.0, beta: float = 1.0, **kwargs):
+        self._init_forecast(horizon, lam, beta, kwargs)
+        super().__init__(policy, env, **kwargs)
+
     def _init_forecast(self, horizon: int | None, lam: float, beta: float, kwargs: dict) -> None:
         if not (lam >= 0 and np.isfinite(lam)):
             raise ValueError(f"lam must be a finite number ≥ 0, got {lam!r}")
@@ -106,10 +110,6 @@ class FoRLPPO(_ForecastLossMixin, PPO):
         lam: λ ≥ 0, weight of the forecast loss (eq. 10); 0 gives plain PPO updates.
         beta: β ∈ (0, 1], decay over forecast distance inside the loss (eq. 9).
     """
-
-    def __init__(self, policy, env, horizon: int | None = None, lam: float = 0.0, beta: float = 1.0, **kwargs):
-        self._init_forecast(horizon, lam, beta, kwargs)
-        super().__init__(policy, env, **kwargs)
 
     def train(self) -> None:
         self.policy.set_training_mode(True)
@@ -191,10 +191,6 @@ class FoRLPPO(_ForecastLossMixin, PPO):
 
 class FoRLA2C(_ForecastLossMixin, A2C):
     """A2C with FoRL's Loss Conditioning (paper appendix E); arguments as :class:`FoRLPPO`."""
-
-    def __init__(self, policy, env, horizon: int | None = None, lam: float = 0.0, beta: float = 1.0, **kwargs):
-        self._init_forecast(horizon, lam, beta, kwargs)
-        super().__init__(policy, env, **kwargs)
 
     def train(self) -> None:
         self.policy.set_training_mode(True)
