@@ -25,12 +25,17 @@ from forl_ma.agents.training import EnvFactory, TrainConfig, finetune, load_run,
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 #: (name, method, kappa, lam): the paper sweeps κ for RC and λ for LC; RC+LC combines them.
+#: A fifth element, when present, holds further ``TrainConfig`` fields (``_ent0``: the entropy
+#: bonus on the executed head only, ``entropy_heads="executed"``).
 SETTINGS = [
     ("ppo", "ppo", 0.0, 0.0),
     ("forl_rc+lc_k0.02_l0.5", "rc+lc", 0.02, 0.5),
     ("forl_rc+lc_k0.05_l0.5", "rc+lc", 0.05, 0.5),
     ("forl_rc+lc_k0.1_l0.5", "rc+lc", 0.1, 0.5),
     ("forl_rc+lc_k0.2_l0.5", "rc+lc", 0.2, 0.5),
+    ("forl_rc_k0.05", "rc", 0.05, 0.0),
+    ("forl_rc+lc_k0.05_l0.5_ent0", "rc+lc", 0.05, 0.5, {"entropy_heads": "executed"}),
+    ("forl_rc+lc_k0.1_l1_ent0", "rc+lc", 0.1, 1.0, {"entropy_heads": "executed"}),
 ]
 
 
@@ -48,7 +53,7 @@ def _finished(run_dir: Path) -> bool:
 
 
 def run_one(args: tuple) -> dict:
-    name, method, kappa, lam, timesteps, seed, out, episodes = args
+    name, method, kappa, lam, extra, timesteps, seed, out, episodes = args
     run_dir = Path(out) / name
     if isinstance(method, tuple):  # an extension: ("extend", base run name, overrides)
         _, base, overrides = method
@@ -61,7 +66,7 @@ def run_one(args: tuple) -> dict:
         if (run_dir / "model.zip").exists():
             (run_dir / "model.zip").unlink()
         cfg = TrainConfig(env="lunarlander_v0", method=method, horizon=5, kappa=kappa, lam=lam, beta=1.0,
-                          timesteps=timesteps, seed=seed)
+                          timesteps=timesteps, seed=seed, **extra)
         print(f"[{name}] training {timesteps:,} steps", flush=True)
         train(cfg, run_dir, progress_bar=False, print_every_s=60)
     config, model = load_run(run_dir)
@@ -70,7 +75,7 @@ def run_one(args: tuple) -> dict:
     result = evaluate_policy(model, factory, episodes=episodes, deterministic=True, seed=10_000 + seed)
     run_info = json.loads((run_dir / "run.json").read_text())
     row = {
-        "name": name, "method": method, "kappa": config.kappa, "lam": config.lam, "horizon": config.horizon if config.forl else None,
+        "name": name, "method": method, "kappa": config.kappa, "lam": config.lam, "entropy_heads": config.entropy_heads, "horizon": config.horizon if config.forl else None,
         "timesteps": run_info.get("timesteps"), "init_from": config.init_from, "train_steps_per_s": run_info.get("steps_per_s"), "seed": seed,
         "episodes": episodes, "r_env": result["r_env_mean"], "r_env_std": result["r_env_std"],
         "IF_2": result.get("IF", {}).get(2), "IF_5": result.get("IF", {}).get(5),
@@ -92,17 +97,18 @@ def main(argv: list[str] | None = None) -> int:
                    help="also continue the EXTENSIONS' first-stage runs for STEPS more steps each")
     a = p.parse_args(argv)
     settings = [s for s in SETTINGS if not a.only or s[0] in a.only]
-    jobs = [(n, m, k, l, a.timesteps, a.seed, a.out, a.episodes) for n, m, k, l in settings]
+    jobs = [(n, m, k, l, (extra or [{}])[0], a.timesteps, a.seed, a.out, a.episodes) for n, m, k, l, *extra in settings]
     if a.extend:
-        jobs += [(n, ("extend", base, ov), None, None, a.extend, a.seed, a.out, a.episodes)
+        jobs += [(n, ("extend", base, ov), None, None, {}, a.extend, a.seed, a.out, a.episodes)
                  for n, base, ov in EXTENSIONS if not a.only or n in a.only]
     t0 = time.time()
     with mp.get_context("forkserver").Pool(a.jobs) as pool:
         rows = pool.map(run_one, jobs, chunksize=1)
+    out = Path(a.out)
+    rows = merge_rows(out / "frontier.json", rows)
     for r in rows:  # compare with the PPO run of the same budget
         ppo = next((p for p in rows if p["method"] == "ppo" and p["timesteps"] == r["timesteps"]), None)
         r["r_env_share_of_ppo"] = (r["r_env"] / ppo["r_env"]) if ppo and ppo["r_env"] > 0 else None
-    out = Path(a.out)
     write_csv_atomic(out / "frontier.csv", rows)
     write_json_atomic(out / "frontier.json", {"rows": rows, "wall_s": time.time() - t0, "argv": sys.argv})
     print_table(rows)
@@ -110,6 +116,14 @@ def main(argv: list[str] | None = None) -> int:
     ok = [r for r in rows if r["method"] != "ppo" and (r["r_env_share_of_ppo"] or 0) >= 0.9 and (r["IF_5"] or 0) >= 0.6]
     print(f"\nFoRL settings keeping ≥90% of PPO's r_env with IF(5) ≥ 60%: {[r['name'] for r in ok] or 'none'}")
     return 0
+
+
+def merge_rows(previous: Path, rows: list[dict]) -> list[dict]:
+    """This invocation's rows, after the earlier invocations' rows of other settings (so a sweep
+    run in parts ends with one table)."""
+    new = {r["name"] for r in rows}
+    old = json.loads(previous.read_text())["rows"] if previous.exists() else []
+    return [r for r in old if r["name"] not in new] + rows
 
 
 def print_table(rows: list[dict]) -> None:

@@ -12,6 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from forl_ma.agents.forl_ppo import ENTROPY_HEADS
 from forl_ma.agents.training import ALGOS, METHODS, TrainConfig
 from forl_ma.utils.cli_args import json_object
 
@@ -27,6 +28,8 @@ def _add_train(sub) -> None:
     p.add_argument("--beta", type=float, default=1.0, help="decay β over forecast distance (eq. 8-9)")
     p.add_argument("--lam", type=float, default=0.5, help="LC weight λ of the forecast loss (eq. 10)")
     p.add_argument("--no-feedback", action="store_true", help="ablation FoRL_-FAO: no forecasts in the observation")
+    p.add_argument("--entropy-heads", choices=ENTROPY_HEADS, default="all",
+                   help="heads the entropy bonus covers: all L (SB3's default) or the executed one")
     p.add_argument("--timesteps", type=int, default=1_000_000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="parallel env copies (default per env)")
@@ -67,7 +70,7 @@ def cmd_train(a) -> int:
 
     cfg = TrainConfig(
         env=a.env, env_kwargs=a.env_kwargs, method=a.method, algo=a.algo, horizon=a.horizon, kappa=a.kappa,
-        beta=a.beta, lam=a.lam, feedback=not a.no_feedback, timesteps=a.timesteps, seed=a.seed,
+        beta=a.beta, lam=a.lam, entropy_heads=a.entropy_heads, feedback=not a.no_feedback, timesteps=a.timesteps, seed=a.seed,
         n_envs=a.n_envs, subprocess=a.subprocess, algo_kwargs=a.algo_kwargs,
     )
     run_dir = train(cfg, a.out)
@@ -112,9 +115,14 @@ def build_parser() -> argparse.ArgumentParser:
     _add_train(sub)
     _add_evaluate(sub)
     _add_finetune(sub)
-    p = sub.add_parser("demo", help="the main job: train and compare PPO and FoRL on the shipped default")
+    p = sub.add_parser("demo", help="the main job: PPO and FoRL signals with and without GLOSA on intersection_v0")
     p.add_argument("--out", default="results/demo")
-    p.add_argument("--timesteps", type=int, default=None, help="training budget per agent (default: the demo's)")
+    p.add_argument("--episodes", type=int, default=4, help="evaluation episodes (1200 s each) per row")
+    p.add_argument("--checkpoints", default=None, help="folder with ppo/, forl5/, forl5_glosa_ft/ run folders "
+                   "(default: the shipped ones)")
+    p.add_argument("--train", action="store_true", help="train the three agents first instead of loading checkpoints")
+    p.add_argument("--timesteps", type=int, default=None, help="with --train: steps per agent (default 50,000)")
+    p.add_argument("--ft-timesteps", type=int, default=None, help="with --train: GLOSA fine-tuning steps (default 20,000)")
     from forl_ma.probes.cli import add_probe_parser
 
     add_probe_parser(sub)

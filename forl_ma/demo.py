@@ -1,9 +1,20 @@
-"""The README's main job (``make demo`` → ``forl-ma demo``).
+"""The README's main job (``make demo`` → ``forl-ma demo``): GLOSA on the shipped intersection.
 
-On LunarLander: trains plain PPO and FoRL (RC+LC, L=5) for the same short budget and seed,
-evaluates both deterministically and prints r_env and IF(h) side by side, writing
-``results/demo/summary.json`` and the two run folders. It takes a few minutes on 2 cores; the
-paper-scale comparison is ``benchmarks/lunarlander_frontier.py``.
+PPO and FoRL (RC+LC, L = 5) signal agents control ``intersection_v0``; the table compares
+them with SUMO's fixed-time program, each without and with GLOSA vehicles (penetration 1,
+range 250 m), plus the FoRL agent fine-tuned under GLOSA (paper section 5, Table 4's main
+rows). Columns: mean waiting time per vehicle [s], total CO2 [kg], IF(L) [%], stops per
+vehicle, travel time [s], mean ± std over ``--episodes`` seeded 1200 s episodes.
+
+By default the agents are the checkpoints shipped in ``forl_ma/checkpoints/intersection_v0``,
+made by the project's own commands (each folder's ``run.json`` records its command; all of
+them are in ``COMMANDS.sh`` there). ``--train`` makes fresh ones with the same settings
+(about 10 minutes on 2 idle cores). Writes ``table.csv``, ``episodes.csv``, ``summary.json``
+and ``time_space.png`` (vehicle trajectories at the light, Figure 5 style) under ``--out``.
+
+Deterministic: SUMO with a fixed seed and deterministic policy actions give the same table on
+every run; ``--train`` reproduces the shipped checkpoints only up to torch's CPU floating
+point (same machine kind and thread count: identical).
 """
 
 from __future__ import annotations
@@ -12,39 +23,94 @@ import shutil
 import time
 from pathlib import Path
 
-from forl_ma.agents.evaluation import evaluate_policy
-from forl_ma.agents.training import EnvFactory, TrainConfig, load_run, train
-from forl_ma.utils import write_json_atomic
+from forl_ma.utils import write_csv_atomic, write_json_atomic
 
-DEMO_TIMESTEPS = 150_000
-DEMO_EPISODES = 10
+#: shipped checkpoints (made by ``COMMANDS.sh`` in the same folder)
+CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints" / "intersection_v0"
+#: the settings of the shipped checkpoints (and of ``benchmarks/glosa.py``'s seed-0 runs)
+DEMO_TIMESTEPS = 50_000
+DEMO_FT_TIMESTEPS = 20_000
+EPISODE_SECONDS = 1200
+ALGO_KWARGS = dict(n_steps=512, batch_size=128, n_epochs=5, gamma=0.99, learning_rate=3e-4)
+FORL = dict(method="rc+lc", horizon=5, kappa=0.1, lam=0.5, beta=1.0)
+#: table row → checkpoint it runs (None: SUMO's fixed-time program)
+ROWS = {"fixed": None, "fixed_glosa": None, "ppo": "ppo", "ppo_glosa": "ppo", "forl5": "forl5",
+        "forl5_glosa": "forl5", "forl5_glosa_ft": "forl5_glosa_ft"}
+PLOT_WINDOW = (300.0, 600.0)
+
+
+def train_checkpoints(out: Path, timesteps: int, ft_timesteps: int) -> Path:
+    """Train ``ppo`` and ``forl5`` and fine-tune ``forl5`` under GLOSA into ``out``; the same
+    calls as ``COMMANDS.sh``'s ``forl-ma train`` / ``forl-ma finetune``."""
+    from forl_ma.agents.training import TrainConfig, finetune, train
+    from forl_ma.glosa.experiment import GLOSA_DEFAULTS
+
+    env_kwargs = dict(episode_seconds=EPISODE_SECONDS, reward_scale=0.01)
+    configs = {
+        "ppo": TrainConfig(env="intersection_v0", env_kwargs=env_kwargs, method="ppo", timesteps=timesteps, seed=0,
+                           algo_kwargs=ALGO_KWARGS),
+        "forl5": TrainConfig(env="intersection_v0", env_kwargs=env_kwargs, timesteps=timesteps, seed=0,
+                             algo_kwargs=ALGO_KWARGS, **FORL),
+    }
+    for name, cfg in configs.items():
+        if (out / name).exists():
+            shutil.rmtree(out / name)
+        print(f"== training {name} on intersection_v0 for {timesteps:,} steps", flush=True)
+        train(cfg, out / name, print_every_s=15)
+    if (out / "forl5_glosa_ft").exists():
+        shutil.rmtree(out / "forl5_glosa_ft")
+    print(f"== fine-tuning forl5 under GLOSA for {ft_timesteps:,} steps", flush=True)
+    finetune(out / "forl5", out / "forl5_glosa_ft", ft_timesteps, {"glosa": dict(GLOSA_DEFAULTS)}, print_every_s=15)
+    return out
 
 
 def run_demo(args) -> int:
+    from forl_ma.agents.training import load_run
+    from forl_ma.glosa.experiment import GLOSA_DEFAULTS, LABELS, evaluate_row, format_table, plot_rows, summarise
+
     out = Path(args.out)
-    timesteps = args.timesteps or DEMO_TIMESTEPS
-    configs = {
-        "ppo": TrainConfig(env="lunarlander_v0", method="ppo", timesteps=timesteps, seed=0),
-        "forl_rc+lc_L5": TrainConfig(env="lunarlander_v0", method="rc+lc", horizon=5, kappa=0.05, lam=0.5,
-                                     timesteps=timesteps, seed=0),
-    }
-    rows = {}
-    for name, cfg in configs.items():
-        run_dir = out / name
-        if run_dir.exists():
-            shutil.rmtree(run_dir)
-        print(f"== training {name} for {timesteps:,} steps", flush=True)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.train:
+        source = train_checkpoints(out / "runs", args.timesteps or DEMO_TIMESTEPS, args.ft_timesteps or DEMO_FT_TIMESTEPS)
+    else:
+        source = Path(args.checkpoints) if args.checkpoints else CHECKPOINTS
+        missing = [n for n in set(ROWS.values()) - {None} if not (source / n / "model.zip").exists()]
+        if missing:
+            raise SystemExit(f"forl-ma demo: no checkpoint {', '.join(sorted(missing))} under {source}; "
+                             "run `forl-ma demo --train` to make them")
+        print(f"== using the checkpoints in {source} (made by the commands in their run.json; --train makes new ones)")
+    models = {name: load_run(source / name) for name in sorted(set(ROWS.values()) - {None})}
+    glosa = dict(GLOSA_DEFAULTS)
+    episodes, recorders = [], {}
+    t_start = time.time()
+    for row, name in ROWS.items():
+        config, model = models[name] if name else (None, None)
         t0 = time.time()
-        train(cfg, run_dir, print_every_s=15)
-        config, model = load_run(run_dir)
-        res = evaluate_policy(model, EnvFactory.from_config(config), episodes=DEMO_EPISODES, seed=10_000)
-        rows[name] = {"r_env": res["r_env_mean"], "r_env_std": res["r_env_std"], "IF": res.get("IF", {}),
-                      "train_s": round(time.time() - t0, 1)}
-    print("\nagent            r_env (±std)       IF(2)   IF(5)")
-    for name, r in rows.items():
-        if_ = r["IF"]
-        f = lambda h: f"{100 * if_[h]:.1f}%" if h in if_ else "  -  "
-        print(f"{name:<16} {r['r_env']:8.1f} ± {r['r_env_std']:6.1f}   {f(2):>6}  {f(5):>6}")
-    write_json_atomic(out / "summary.json", {"timesteps": timesteps, "episodes": DEMO_EPISODES, "agents": rows})
-    print(f"\nwritten to {out / 'summary.json'}")
+        eps, rec = evaluate_row(row, model, glosa, episodes=args.episodes, eval_seed=1000, episode_seconds=EPISODE_SECONDS,
+                                kappa=config.kappa if config else 0.0, beta=config.beta if config else 1.0,
+                                train_seed=config.seed if config else None, record=row.startswith("forl5"))
+        episodes.extend(eps)
+        if rec is not None:
+            recorders[LABELS[row]] = rec
+        wait = sum(e["mean_waiting_time_s"] for e in eps) / len(eps)
+        print(f"   {LABELS[row]:<28} {len(eps)} episodes in {time.time() - t0:5.1f} s  (waiting {wait:.1f} s)", flush=True)
+    table = summarise(episodes, list(ROWS))
+    text = format_table(table)
+    print("\n" + text)
+    plot = plot_rows(recorders, str(out / "time_space.png"), PLOT_WINDOW)
+    write_csv_atomic(out / "episodes.csv", episodes)
+    write_csv_atomic(out / "table.csv", table)
+    write_json_atomic(out / "summary.json", {
+        "table": table, "table_text": text, "checkpoints": str(source), "episodes": args.episodes,
+        "eval_seeds": [1000 + i for i in range(args.episodes)], "episode_seconds": EPISODE_SECONDS, "glosa": glosa,
+        "runs": {n: {"command": _command(source / n)} for n in models}, "eval_wall_s": round(time.time() - t_start, 1),
+    })
+    print(f"\nwritten to {out}/: table.csv, episodes.csv, summary.json, {Path(plot).name}")
     return 0
+
+
+def _command(run_dir: Path) -> list[str] | None:
+    import json
+
+    path = run_dir / "run.json"
+    return json.loads(path.read_text()).get("command") if path.exists() else None

@@ -89,6 +89,31 @@ def test_lc_update_teaches_forecast_heads_the_executed_actions(algo_cls):
     assert ces[2.0] < 0.5, ces
 
 
+@pytest.mark.parametrize("heads", ["all", "executed"])
+def test_entropy_bonus_covers_the_chosen_heads(heads):
+    """``entropy_heads="executed"``: the entropy in the loss is head 0's, and its gradient does
+    not reach the forecast heads' output rows; ``"all"``: SB3's joint entropy over the L heads."""
+    from forl_ma.agents.loss_conditioning import executed_entropy
+
+    venv = build_vec_env(TrainConfig(method="rc", horizon=3, n_envs=1))
+    model = FoRLPPO("MlpPolicy", venv, horizon=3, seed=0, n_steps=16, batch_size=16, entropy_heads=heads)
+    obs = th.as_tensor(np.random.default_rng(0).normal(size=(8, venv.observation_space.shape[0])), dtype=th.float32)
+    data = type("Batch", (), {"observations": obs})()
+    _, _, entropy, dist = model._evaluate(data, th.zeros((8, 3), dtype=th.long))
+    head0 = executed_entropy(dist, 3)
+    if heads == "executed":
+        th.testing.assert_close(entropy, head0)
+    else:
+        assert th.all(entropy > head0 + 1e-3)
+    entropy.mean().backward()
+    grad = model.policy.action_net.weight.grad  # rows: head 0's 4 logits, then head 1's, head 2's
+    assert grad[:4].abs().sum() > 0
+    assert (grad[4:].abs().sum() == 0) == (heads == "executed")
+    venv.close()
+    with pytest.raises(ValueError, match="entropy_heads"):
+        TrainConfig(entropy_heads="forecast")
+
+
 def test_a2c_variant_runs_on_the_same_code_path(tmp_path):
     cfg = TrainConfig(method="rc+lc", algo="a2c", horizon=2, kappa=0.1, lam=0.5, timesteps=200, n_envs=2,
                       algo_kwargs=dict(n_steps=20))

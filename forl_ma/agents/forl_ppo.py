@@ -43,20 +43,30 @@ def infer_horizon(action_space: spaces.Space, horizon: int | None) -> int:
     raise TypeError(f"FoRL trainers need a MultiDiscrete([n]*L) or Box(L·d) action space, got {action_space}")
 
 
+#: which heads SB3's entropy bonus (``ent_coef``) covers: ``"all"`` the joint entropy of the L
+#: heads (SB3's MultiDiscrete default), ``"executed"`` head 0 only, so the bonus keeps A_t
+#: exploring without pushing the forecast heads away from the executed action.
+ENTROPY_HEADS = ("all", "executed")
+
+
 class _ForecastLossMixin:
     """The LC pieces shared by FoRL-PPO and FoRL-A2C."""
 
     policy_aliases = {"MlpPolicy": FoRLActorCriticPolicy}
 
-    def __init__(self, policy, env, horizon: int | None = None, lam: float = 0.0, beta: float = 1.0, **kwargs):
-        self._init_forecast(horizon, lam, beta, kwargs)
+    def __init__(self, policy, env, horizon: int | None = None, lam: float = 0.0, beta: float = 1.0,
+                 entropy_heads: str = "all", **kwargs):
+        self._init_forecast(horizon, lam, beta, entropy_heads, kwargs)
         super().__init__(policy, env, **kwargs)
 
-    def _init_forecast(self, horizon: int | None, lam: float, beta: float, kwargs: dict) -> None:
+    def _init_forecast(self, horizon: int | None, lam: float, beta: float, entropy_heads: str, kwargs: dict) -> None:
         if not (lam >= 0 and np.isfinite(lam)):
             raise ValueError(f"lam must be a finite number ≥ 0, got {lam!r}")
         if not (0 < beta <= 1):
             raise ValueError(f"beta must be in (0, 1], got {beta!r}")
+        if entropy_heads not in ENTROPY_HEADS:
+            raise ValueError(f"entropy_heads must be one of {ENTROPY_HEADS}, got {entropy_heads!r}")
+        self.entropy_heads = entropy_heads
         self.lam = float(lam)
         self.forecast_beta = float(beta)
         self.horizon = horizon
@@ -69,10 +79,17 @@ class _ForecastLossMixin:
         super()._setup_model()
 
     def _evaluate(self, rollout_data, actions):
+        """(values, log_prob, entropy, distribution); the entropy bonus covers the heads that
+        ``entropy_heads`` names."""
         if hasattr(self.policy, "evaluate_with_distribution"):
-            return self.policy.evaluate_with_distribution(rollout_data.observations, actions)
-        values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
-        return values, log_prob, entropy, self.policy.get_distribution(rollout_data.observations)
+            values, log_prob, entropy, distribution = self.policy.evaluate_with_distribution(
+                rollout_data.observations, actions)
+        else:
+            values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
+            distribution = self.policy.get_distribution(rollout_data.observations)
+        if getattr(self, "entropy_heads", "all") == "executed":
+            entropy = executed_entropy(distribution, self.horizon)
+        return values, log_prob, entropy, distribution
 
     def _add_forecast_loss(self, loss: th.Tensor, rollout_data, distribution, stats: dict) -> th.Tensor:
         """Return ``loss + λ · L_forecast`` (eq. 10) for one minibatch; collect logging stats."""
@@ -109,6 +126,7 @@ class FoRLPPO(_ForecastLossMixin, PPO):
         horizon: L; inferred from a MultiDiscrete action space, required for a Box.
         lam: λ ≥ 0, weight of the forecast loss (eq. 10); 0 gives plain PPO updates.
         beta: β ∈ (0, 1], decay over forecast distance inside the loss (eq. 9).
+        entropy_heads: ``"all"`` (default) or ``"executed"``, the heads the entropy bonus covers.
     """
 
     def train(self) -> None:

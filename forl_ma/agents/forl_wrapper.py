@@ -48,6 +48,10 @@ class _AgentState:
         )
         self.env_obs_size = int(spaces.flatdim(obs_space)) if wrapper.feedback else None
         self.flat_box_obs = isinstance(obs_space, spaces.Box) and len(obs_space.shape) == 1
+        self.obs_dim = int(self.observation_space.shape[0]) if wrapper.feedback else None
+        self.obs_dtype = self.observation_space.dtype
+        self.action_shape = self.action_space.shape
+        self.outcome_key = "forecast_hits" if primitive.discrete else "forecast_errors"
         self.ledger = ForecastLedger(wrapper.horizon, wrapper.kappa, wrapper.beta, primitive.discrete)
         self.last_time: float | None = None
         self.next_probabilities: np.ndarray | None = None
@@ -158,12 +162,13 @@ class FoRLWrapper(BaseParallelWrapper):
         return obs, infos
 
     def step(self, actions: dict[str, Any]):
-        live = list(self.env.agents)
-        unknown = [a for a in actions if a not in live]
-        if unknown:
-            raise KeyError(f"actions for agents {unknown} that are not live; live agents: {live}")
+        live = self.env.agents
+        for agent in actions:
+            if agent not in live:
+                raise KeyError(f"actions for agents {[a for a in actions if a not in live]} that are not live; "
+                               f"live agents: {list(live)}")
         env_actions = dict(actions)
-        announced: dict[str, tuple[Any, np.ndarray, np.ndarray]] = {}
+        announced: list[tuple[str, _AgentState, Any, Any, np.ndarray]] = []
         for agent, st in self._state.items():
             if agent not in live:
                 continue
@@ -171,26 +176,25 @@ class FoRLWrapper(BaseParallelWrapper):
                 raise KeyError(f"missing action for FoRL agent {agent!r}")
             executed, forecasts, full = self._split_action(agent, st, actions[agent])
             env_actions[agent] = executed
-            announced[agent] = (executed, forecasts, full)
+            announced.append((agent, st, executed, forecasts, full))
             if self.channel is not None:
                 self._publish(agent, st, full)
         obs, rewards, terms, truncs, infos = self.env.step(env_actions)
         self._step_index += 1
         obs, rewards, infos = dict(obs), dict(rewards), dict(infos)
-        for agent, (executed, forecasts, full) in announced.items():
-            st = self._state[agent]
+        for agent, st, executed, forecasts, full in announced:
             r_env = float(rewards.get(agent, 0.0))
             r_pred, resolved = st.ledger.record(executed, forecasts)
-            info = dict(infos.get(agent, {}))
+            info = dict(infos.get(agent, ()))
             info["r_env"] = r_env
             info["r_pred"] = r_pred
             info["forecast"] = full
-            info["forecast_hits" if st.primitive.discrete else "forecast_errors"] = resolved
+            info[st.outcome_key] = resolved
             if "action_mask" in info:
                 info["action_mask"] = self._augment_mask(info["action_mask"])
+            st.last_time = float(info["sim_time"]) if "sim_time" in info else None
             infos[agent] = info
             rewards[agent] = r_env + r_pred
-            st.last_time = _sim_time(info)
             if agent in obs:
                 obs[agent] = self._augment_obs(agent, obs[agent], forecasts)
         return obs, rewards, terms, truncs, infos
@@ -198,9 +202,14 @@ class FoRLWrapper(BaseParallelWrapper):
     # ------------------------------------------------------------------ helpers
     def _split_action(self, agent: str, st: _AgentState, action: Any):
         """Validate an augmented action; return (A_t for the env, forecasts, full announcement)."""
-        arr = np.asarray(action)
         if st.primitive.discrete:
-            n = st.primitive.size
+            # fast path (what SB3 sends): an integer array of shape (L,)
+            if type(action) is np.ndarray and action.dtype.kind in "iu" and action.shape == st.action_shape:
+                values = action.tolist()
+                if min(values) < 0 or max(values) >= st.primitive.size:
+                    raise ValueError(f"action {action!r} for agent {agent!r} is outside its space {st.action_space}")
+                return values[0], values[1:], action.astype(np.int64)
+            arr = np.asarray(action)
             if arr.dtype.kind == "f":
                 if not np.all(np.isfinite(arr)):
                     raise ValueError(f"action for agent {agent!r} contains NaN or inf: {arr}")
@@ -208,11 +217,11 @@ class FoRLWrapper(BaseParallelWrapper):
                     raise ValueError(f"action for agent {agent!r} must be integers, got {arr}")
             elif arr.dtype.kind not in "iu":
                 raise ValueError(f"action {arr!r} for agent {agent!r} is outside its space {st.action_space}")
-            values = arr.reshape(-1).tolist()
-            if len(values) != self.horizon or min(values) < 0 or max(values) >= n:
+            values = [int(v) for v in arr.reshape(-1).tolist()]
+            if len(values) != self.horizon or min(values) < 0 or max(values) >= st.primitive.size:
                 raise ValueError(f"action {arr!r} for agent {agent!r} is outside its space {st.action_space}")
-            values = [int(v) for v in values]
             return values[0], values[1:], np.array(values, dtype=np.int64)
+        arr = np.asarray(action)
         if arr.dtype.kind not in "iuf" or arr.size != self.horizon * st.primitive.size:
             raise ValueError(f"action {arr!r} for agent {agent!r} is outside its space {st.action_space}")
         flat = arr.astype(st.primitive.space.dtype).reshape(-1)
@@ -224,16 +233,26 @@ class FoRLWrapper(BaseParallelWrapper):
         full = flat.reshape(self.horizon, st.primitive.size)
         return full[0].copy(), full[1:], full
 
-    def _augment_obs(self, agent: str, obs: Any, forecasts: np.ndarray | None) -> Any:
+    def _augment_obs(self, agent: str, obs: Any, forecasts) -> Any:
+        """S_t ⊕ encode_feedback(forecasts) (eq. 7) as one new array of the augmented space."""
         st = self._state[agent]
         if not self.feedback:
             return obs
+        if st.flat_box_obs and st.primitive.discrete:  # the common case, without temporaries
+            out = np.zeros(st.obs_dim, dtype=st.obs_dtype)
+            d = st.env_obs_size
+            out[:d] = obs
+            if forecasts is not None:
+                n = st.primitive.size
+                for k, f in enumerate(forecasts):
+                    out[d + k * n + f] = 1.0
+            return out
         if st.flat_box_obs:
-            flat = np.asarray(obs, dtype=st.observation_space.dtype)
+            flat = np.asarray(obs, dtype=st.obs_dtype)
         else:
-            flat = spaces.flatten(st.env_obs_space, obs).astype(st.observation_space.dtype, copy=False)
+            flat = spaces.flatten(st.env_obs_space, obs).astype(st.obs_dtype, copy=False)
         fb = encode_feedback(forecasts, st.primitive, self.horizon)
-        return np.concatenate([flat, fb.astype(st.observation_space.dtype, copy=False)])
+        return np.concatenate([flat, fb.astype(st.obs_dtype, copy=False)])
 
     def _augment_mask(self, mask: np.ndarray) -> tuple[np.ndarray, ...]:
         """An env's ``action_mask`` (n,) constrains the executed action only: the forecasts of

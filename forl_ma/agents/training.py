@@ -34,7 +34,7 @@ import torch as th
 from pettingzoo import ParallelEnv
 
 from forl_ma.agents.callbacks import ForecastMetricsCallback
-from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
+from forl_ma.agents.forl_ppo import ENTROPY_HEADS, FoRLA2C, FoRLPPO
 from forl_ma.agents.forl_wrapper import FoRLWrapper
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.envs.registry import make_parallel_env
@@ -84,6 +84,7 @@ class TrainConfig:
     kappa: float = 0.1
     beta: float = 1.0
     lam: float = 0.5
+    entropy_heads: str = "all"  # "executed": ent_coef's bonus on A_t's head only (FoRL methods)
     feedback: bool = True
     timesteps: int = 1_000_000
     seed: int = 0
@@ -101,6 +102,8 @@ class TrainConfig:
             raise ValueError(f"algo must be one of {ALGOS}, got {self.algo!r}")
         if self.horizon < 1:
             raise ValueError(f"horizon L must be ≥ 1, got {self.horizon}")
+        if self.entropy_heads not in ENTROPY_HEADS:
+            raise ValueError(f"entropy_heads must be one of {ENTROPY_HEADS}, got {self.entropy_heads!r}")
         from forl_ma.envs.registry import ENV_MODULES
 
         if self.env not in ENV_MODULES:
@@ -188,6 +191,7 @@ def build_model(config: TrainConfig, vec_env, tensorboard_log: str | None = None
         horizon=config.horizon,
         lam=config.lam,
         beta=config.beta,
+        entropy_heads=config.entropy_heads,
         seed=config.seed,
         policy_kwargs=policy_kwargs,
         tensorboard_log=tensorboard_log,
@@ -314,7 +318,7 @@ def finetune(
     new = dataclasses.replace(config, env_kwargs={**config.env_kwargs, **(env_kwargs or {})}, timesteps=int(timesteps),
                               init_from=str(run_dir), **overrides)
     if config.forl:
-        model.lam, model.forecast_beta = new.lam, new.beta
+        model.lam, model.forecast_beta, model.entropy_heads = new.lam, new.beta, new.entropy_heads
     return train(new, out_dir, model=model, **train_kwargs)
 
 
