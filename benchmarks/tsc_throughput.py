@@ -8,6 +8,10 @@ Random actions, 3 s decisions, on sumo-rl's ``single-intersection`` network and 
                     min green set by ``setRedYellowGreenState``, nothing read (the floor for
                     the same *traffic* as the random-action envs: random switching makes
                     longer queues, and SUMO itself slower);
+- ``bare_replay``   bare libsumo stepping *exactly* the simulation ``ours`` makes: the light
+                    states of an untimed ``ours`` episode (same seed, same random actions)
+                    replayed second by second (set only when they change), nothing read —
+                    the floor of our env on identical traffic;
 - ``ours``          ``tsc_v0`` with defaults (``co2="all"``: network CO2 every second) but
                     yellow 2 s / min green 5 s / no teleports, to match sumo-rl's dynamics;
 - ``ours_no_co2``   the same with ``co2="none"`` (no emission model: like sumo-rl's default);
@@ -32,7 +36,6 @@ Writes ``results/tsc_throughput.json`` and ``.csv``.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import statistics
@@ -89,7 +92,38 @@ def run_bare(net: str, rou: str, seconds: int, random_control: bool) -> float:
     return seconds / el
 
 
-def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0", records: bool = True) -> float:
+def record_signal_states(net: str, rou: str, seconds: int) -> list[str]:
+    """The light's state in every simulated second of ``run_ours``'s episode (untimed): the
+    same seed and random actions, so ``bare_replay`` steps exactly the same traffic."""
+    states: list[str] = []
+    run_ours(net, rou, seconds, "none", records=False,
+             listener=lambda env: states.append(env.conn.trafficlight.getRedYellowGreenState(env.agents[0])))
+    return states
+
+
+def run_bare_replay(net: str, rou: str, seconds: int) -> float:
+    """Bare libsumo stepping the simulation our env makes: the recorded signal states set
+    (only when they change), 1 s steps, nothing read."""
+    import libsumo
+
+    states = record_signal_states(net, rou, seconds)
+    libsumo.start(["sumo", "-n", net, "-r", rou, "--seed", "0", "--no-step-log", "true",
+                   "--no-warnings", "true", "--duration-log.disable", "true", "--time-to-teleport", "-1"])
+    tls = libsumo.trafficlight.getIDList()[0]
+    shown = None
+    t0 = time.perf_counter()
+    for t in range(seconds):
+        if states[t] != shown:
+            shown = states[t]
+            libsumo.trafficlight.setRedYellowGreenState(tls, shown)
+        libsumo.simulationStep(t + 1)
+    el = time.perf_counter() - t0
+    libsumo.close()
+    return seconds / el
+
+
+def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0", records: bool = True,
+             listener=None) -> float:
     import numpy as np
 
     sys.path.insert(0, ROOT)
@@ -101,6 +135,8 @@ def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0
                                          vehicle_records=records)
     else:
         env = registry.make_parallel_env(env_name, episode_seconds=seconds, co2=co2)
+    if listener is not None:
+        env.add_step_listener(listener)
     obs, infos = env.reset(seed=0)
     rng = np.random.default_rng(0)
     t0 = time.perf_counter()
@@ -147,6 +183,8 @@ def worker_main(argv: list[str]) -> None:
         v = run_bare(net, rou, seconds, False)
     elif kind == "bare_random":
         v = run_bare(net, rou, seconds, True)
+    elif kind == "bare_replay":
+        v = run_bare_replay(net, rou, seconds)
     elif kind == "ours":
         v = run_ours(net, rou, seconds, "all")
     elif kind == "ours_lean":
@@ -196,7 +234,7 @@ def main() -> None:
 
     srl = ensure_sumo_rl(args.sumo_rl_dir)
     net, rou = nets(srl)
-    kinds = ["bare_static", "bare_random", "ours", "ours_no_co2", "ours_lean", "sumo_rl", "sumo_rl_libsumo",
+    kinds = ["bare_static", "bare_random", "bare_replay", "ours", "ours_no_co2", "ours_lean", "sumo_rl", "sumo_rl_libsumo",
              "grid_v0"]
     samples: dict[str, list[float]] = {k: [] for k in kinds}
     for r in range(args.rounds):
@@ -214,7 +252,8 @@ def main() -> None:
                          "median_sim_s_per_wall_s": round(workers[n], 1), "samples": ""})
     pairs = [("ours", "sumo_rl"), ("ours_lean", "sumo_rl"), ("ours", "sumo_rl_libsumo"),
              ("ours_lean", "sumo_rl_libsumo"), ("bare_static", "ours"), ("bare_random", "ours"),
-             ("bare_random", "ours_no_co2"), ("bare_random", "ours_lean"), ("bare_static", "ours_lean")]
+             ("bare_random", "ours_no_co2"), ("bare_random", "ours_lean"), ("bare_static", "ours_lean"),
+             ("bare_replay", "ours"), ("bare_replay", "ours_lean")]
     # ratios paired within each round (the machine's load drifts between rounds), then median
     ratios = {f"{a} / {b}": statistics.median(x / y for x, y in zip(samples[a], samples[b])) for a, b in pairs}
     print(f"\nsingle-intersection (sumo-rl), {args.seconds} s, 3 s decisions, random actions, cpu={os.cpu_count()}")
@@ -224,14 +263,13 @@ def main() -> None:
     print("\nratios (paired per round, median):")
     for k, v in ratios.items():
         print(f"{k:30s} {v:6.2f}x")
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "tsc_throughput.json"), "w") as fh:
-        json.dump({"seconds": args.seconds, "rounds": args.rounds, "samples": samples, "median": med,
-                   "workers": workers, "ratios": ratios, "cpu_count": os.cpu_count()}, fh, indent=2)
-    with open(os.path.join(args.out, "tsc_throughput.csv"), "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=["config", "median_sim_s_per_wall_s", "samples"])
-        w.writeheader()
-        w.writerows(rows)
+    sys.path.insert(0, ROOT)
+    from forl_ma.utils import write_csv_atomic, write_json_atomic
+
+    write_json_atomic(os.path.join(args.out, "tsc_throughput.json"), {
+        "seconds": args.seconds, "rounds": args.rounds, "samples": samples, "median": med, "workers": workers,
+        "ratios": ratios, "cpu_count": os.cpu_count(), "load_avg_at_end": os.getloadavg()})
+    write_csv_atomic(os.path.join(args.out, "tsc_throughput.csv"), rows)
     print(f"\nwrote {args.out}/tsc_throughput.json and .csv")
 
 
