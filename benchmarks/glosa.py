@@ -35,14 +35,14 @@ Training uses the team's trainer (``TrainConfig`` / ``train``; 2 worker processe
 each); episodes are shortened to ``--episode-seconds`` (default 1200 s of the paper's demand
 profile) and rewards scaled by 0.01. Trained runs are cached under ``--out``/runs and
 reused when present. Fine-tuning is ``forl_ma.agents.training.finetune`` (what ``forl-ma
-finetune RUN --env-kwargs '{"glosa": {...}}'`` runs) once the env takes ``glosa=``; until then
-the loaded model continues with SB3's ``set_env`` + ``learn`` on ``GlosaEnvFactory`` envs.
+finetune RUN --env-kwargs '{"glosa": {...}}'`` runs). The rows themselves are
+:mod:`forl_ma.glosa.experiment` (shared with ``forl-ma demo``).
 
-Full run (2 training seeds × 8 trainings of 30k / 15k steps = 360k steps, and 16 rows × 4 evaluation episodes of 1200 s; estimated 30-45 min on 2 idle cores from the measured
-component speeds — intersection_v0 ≈ 340-430 decisions/s per process without GLOSA and
-≈ 210-220 with GLOSA on every vehicle, under a load average of ~5 — not yet timed end to end)::
+Full run, as measured for the issue note (2 training seeds × 8 trainings of 50k / 20k steps
+= 560k steps, 16 rows × 4 evaluation episodes of 1200 s): 70 min on the 2-core machine while
+two LunarLander trainings shared it (load 4–6); PPO reaches its plateau by ~50k steps here::
 
-    python benchmarks/glosa.py --timesteps 30000 --ft-timesteps 15000 --seeds 0,1 --eval-episodes 4
+    python benchmarks/glosa.py --timesteps 50000 --ft-timesteps 20000 --seeds 0,1 --eval-episodes 4
 
 One seed (``--seeds 0``) takes about half as long.
 
@@ -145,8 +145,8 @@ def checks(table: list[dict]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--rows", default=",".join(ROWS), help="comma-separated subset of: " + ", ".join(ROWS))
-    p.add_argument("--timesteps", type=int, default=30000, help="training steps per base model")
-    p.add_argument("--ft-timesteps", type=int, default=15000, help="fine-tuning steps under GLOSA")
+    p.add_argument("--timesteps", type=int, default=50000, help="training steps per base model")
+    p.add_argument("--ft-timesteps", type=int, default=20000, help="fine-tuning steps under GLOSA")
     p.add_argument("--seeds", default="0,1", help="training seeds, comma-separated")
     p.add_argument("--eval-episodes", type=int, default=4)
     p.add_argument("--eval-seed", type=int, default=1000, help="env seed of the first evaluation episode")

@@ -36,6 +36,7 @@ SETTINGS = [
     ("forl_rc_k0.05", "rc", 0.05, 0.0),
     ("forl_rc+lc_k0.05_l0.5_ent0", "rc+lc", 0.05, 0.5, {"entropy_heads": "executed"}),
     ("forl_rc+lc_k0.1_l1_ent0", "rc+lc", 0.1, 1.0, {"entropy_heads": "executed"}),
+    ("forl_rc+lc_k0.2_l1_ent0", "rc+lc", 0.2, 1.0, {"entropy_heads": "executed"}),
 ]
 
 
@@ -45,6 +46,10 @@ EXTENSIONS = [
     ("ppo_x2", "ppo", {}),
     ("forl_rc+lc_k0.05_l0.5_x2", "forl_rc+lc_k0.05_l0.5", {}),
     ("forl_rc+lc_k0.05to0.2_l0.5_x2", "forl_rc+lc_k0.05_l0.5", {"kappa": 0.2}),
+    ("forl_rc+lc_k0.1to0.2_l1_ent0_x2", "forl_rc+lc_k0.1_l1_ent0", {"kappa": 0.2}),
+    # third stage (run with --extend after the second): 3M steps each
+    ("ppo_x3", "ppo_x2", {}),
+    ("forl_rc+lc_k0.1to0.2to0.4_l1_ent0_x3", "forl_rc+lc_k0.1to0.2_l1_ent0_x2", {"kappa": 0.4}),
 ]
 
 
