@@ -45,6 +45,8 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_SRL_DIR = os.path.expanduser("~/.cache/forl_ma/sumo_rl")
+KINDS = ("bare_static", "bare_random", "bare_replay", "ours", "ours_no_co2", "ours_lean", "sumo_rl", "sumo_rl_libsumo",
+         "grid_v0")
 GRID_SECONDS = 900  # grid_v0 under random actions jams (slow SUMO): a shorter run suffices
 
 
@@ -229,13 +231,16 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3, help="interleaved repetitions (median reported)")
     ap.add_argument("--sumo-rl-dir", default=DEFAULT_SRL_DIR)
     ap.add_argument("--skip-workers", action="store_true", help="skip the 1/2/4 worker-process figure")
+    ap.add_argument("--kinds", default=",".join(KINDS), help="comma-separated subset of: " + ", ".join(KINDS))
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
     args = ap.parse_args()
 
     srl = ensure_sumo_rl(args.sumo_rl_dir)
     net, rou = nets(srl)
-    kinds = ["bare_static", "bare_random", "bare_replay", "ours", "ours_no_co2", "ours_lean", "sumo_rl", "sumo_rl_libsumo",
-             "grid_v0"]
+    kinds = [k.strip() for k in args.kinds.split(",") if k.strip()]
+    unknown = [k for k in kinds if k not in KINDS]
+    if unknown:
+        ap.error(f"unknown kinds {unknown}; known: {', '.join(KINDS)}")
     samples: dict[str, list[float]] = {k: [] for k in kinds}
     for r in range(args.rounds):
         for k in kinds:
@@ -255,7 +260,8 @@ def main() -> None:
              ("bare_random", "ours_no_co2"), ("bare_random", "ours_lean"), ("bare_static", "ours_lean"),
              ("bare_replay", "ours"), ("bare_replay", "ours_lean")]
     # ratios paired within each round (the machine's load drifts between rounds), then median
-    ratios = {f"{a} / {b}": statistics.median(x / y for x, y in zip(samples[a], samples[b])) for a, b in pairs}
+    ratios = {f"{a} / {b}": statistics.median(x / y for x, y in zip(samples[a], samples[b]))
+              for a, b in pairs if a in samples and b in samples}
     print(f"\nsingle-intersection (sumo-rl), {args.seconds} s, 3 s decisions, random actions, cpu={os.cpu_count()}")
     print(f"{'config':58s} {'sim-s/wall-s':>12s}  samples")
     for row in rows:
