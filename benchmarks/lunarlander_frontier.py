@@ -50,6 +50,10 @@ EXTENSIONS = [
     # third stage (run with --extend after the second): 3M steps each
     ("ppo_x3", "ppo_x2", {}),
     ("forl_rc+lc_k0.1to0.2to0.4_l1_ent0_x3", "forl_rc+lc_k0.1to0.2_l1_ent0_x2", {"kappa": 0.4}),
+    # fourth stage: 4M steps each
+    ("ppo_x4", "ppo_x3", {}),
+    ("forl_rc+lc_k0.1to0.2to0.4to0.8_l1_ent0_x4", "forl_rc+lc_k0.1to0.2to0.4_l1_ent0_x3", {"kappa": 0.8}),
+    ("forl_rc+lc_k0.1to0.2to0.4_l1to3_ent0_x4", "forl_rc+lc_k0.1to0.2to0.4_l1_ent0_x3", {"lam": 3.0}),
 ]
 
 

@@ -19,6 +19,7 @@ point (same machine kind and thread count: identical).
 
 from __future__ import annotations
 
+import json
 import shutil
 import time
 from pathlib import Path
@@ -110,7 +111,6 @@ def run_demo(args) -> int:
 
 
 def _command(run_dir: Path) -> list[str] | None:
-    import json
-
+    """The command recorded in a run folder's ``run.json`` (None when absent)."""
     path = run_dir / "run.json"
     return json.loads(path.read_text()).get("command") if path.exists() else None
