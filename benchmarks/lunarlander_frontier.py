@@ -6,6 +6,20 @@ share of PPO's r_env each FoRL run keeps. Runs go in parallel worker processes (
 
     python benchmarks/lunarlander_frontier.py --timesteps 1000000 --jobs 2
 
+The setting that meets the issue's bar (≥ 90 % of PPO's r_env with IF(5) ≥ 60 %) raises κ in
+stages of 1M steps, each stage continuing the previous one's model (``--extend``; PPO gets the
+same budget). Run the stages in order, each after the one before has finished::
+
+    python benchmarks/lunarlander_frontier.py --only ppo forl_rc+lc_k0.1_l1_ent0
+    python benchmarks/lunarlander_frontier.py --only ppo_x2 forl_rc+lc_k0.1to0.2_l1_ent0_x2 --extend 1000000
+    python benchmarks/lunarlander_frontier.py --only ppo_x3 forl_rc+lc_k0.1to0.2to0.4_l1_ent0_x3 --extend 1000000
+    python benchmarks/lunarlander_frontier.py --only ppo_x4 forl_rc+lc_k0.1to0.2to0.4to0.8_l1_ent0_x4 \
+        forl_rc+lc_k0.1to0.2to0.4_l1to3_ent0_x4 --extend 1000000 --jobs 3
+
+(measured: 4M steps each, seed 0: PPO 275.3; κ → 0.8 r_env 265.7 (96.5 %), IF(5) 68.8 %;
+κ 0.4 with λ → 3 r_env 282.6 (102.6 %), IF(5) 62.2 %). Each stage is 6–20 min per run on this
+machine depending on load.
+
 Writes ``results/lunarlander_frontier/{frontier.csv,frontier.json,frontier.png}`` and one run
 folder per setting (model, config, metrics). An existing finished run folder is reused, so an
 interrupted sweep resumes where it stopped.
