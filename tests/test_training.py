@@ -178,7 +178,7 @@ def test_cli_finetune_continues_from_a_run(tmp_path):
 
 def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path):
     from forl_ma.agents import FoRLWrapper
-    from forl_ma.agents.evaluation import announced_probabilities
+    from forl_ma.agents.evaluation import announced_probabilities, predict_with_probabilities
     from forl_ma.envs import make_parallel_env
 
     cfg = TrainConfig(method="rc", horizon=3, timesteps=128, n_envs=1, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=1))
@@ -197,6 +197,12 @@ def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path
     acts, _ = model.predict(obs, deterministic=True)
     probs = announced_probabilities(model, obs, acts)
     assert probs.shape == (2, 3) and np.all(probs >= 0.25 - 1e-6)  # the mode of 4 choices has p ≥ 1/4
+    # one forward pass gives the same actions and probabilities as predict + announced_probabilities
+    obs = np.random.default_rng(1).normal(size=(5, 8 + 2 * 4)).astype(np.float32)
+    acts, _ = model.predict(obs, deterministic=True)
+    both_acts, both_probs = predict_with_probabilities(model, obs)
+    np.testing.assert_array_equal(both_acts, acts)
+    np.testing.assert_allclose(both_probs, announced_probabilities(model, obs, acts))
 
 
 def test_evaluate_policy_runs_scripted_controllers_with_their_infos():

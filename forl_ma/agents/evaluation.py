@@ -14,24 +14,55 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 
-def announced_probabilities(model: Any, obs_batch: np.ndarray, actions: np.ndarray) -> np.ndarray | None:
-    """The policy's probability of each announced discrete action, shape (B, L); None when the
-    model has no categorical heads (continuous actions, scripted controllers)."""
+def _categorical_distribution(model: Any, obs_batch: np.ndarray):
+    """The policy's distribution for ``obs_batch`` if it has categorical heads, else None."""
     policy = getattr(model, "policy", None)
-    if policy is None or actions.ndim != 2:
+    if policy is None or not hasattr(policy, "get_distribution"):
         return None
+    import torch as th
+
+    with th.no_grad():
+        obs_t, _ = policy.obs_to_tensor(obs_batch)
+        dist = policy.get_distribution(obs_t)
+    if not hasattr(dist, "distribution") or isinstance(dist.distribution, th.distributions.Normal):
+        return None
+    return dist
+
+
+def _chosen_probabilities(dist, actions: np.ndarray) -> np.ndarray:
     import torch as th
 
     from forl_ma.agents.loss_conditioning import forecast_logits
 
     with th.no_grad():
-        obs_t, _ = policy.obs_to_tensor(obs_batch)
-        dist = policy.get_distribution(obs_t)
-        if not hasattr(dist, "distribution") or isinstance(dist.distribution, th.distributions.Normal):
-            return None
         probs = th.softmax(forecast_logits(dist, actions.shape[1]), dim=-1)  # (B, L, n)
         chosen = th.as_tensor(actions, dtype=th.long).unsqueeze(-1)
         return probs.gather(-1, chosen).squeeze(-1).cpu().numpy()
+
+
+def announced_probabilities(model: Any, obs_batch: np.ndarray, actions: np.ndarray) -> np.ndarray | None:
+    """The policy's probability of each announced discrete action, shape (B, L); None when the
+    model has no categorical heads (continuous actions, scripted controllers)."""
+    if actions.ndim != 2:
+        return None
+    dist = _categorical_distribution(model, obs_batch)
+    return None if dist is None else _chosen_probabilities(dist, actions)
+
+
+def predict_with_probabilities(model: Any, obs_batch: np.ndarray, deterministic: bool = True):
+    """``(actions, probabilities or None)`` from **one** forward pass: what ``model.predict``
+    returns, and for multi-categorical FoRL heads the policy's probability of each announced
+    action, shape (B, L). Other models fall back to ``model.predict`` and None."""
+    dist = _categorical_distribution(model, obs_batch)
+    if dist is None:
+        return model.predict(obs_batch, deterministic=deterministic)[0], None
+    import torch as th
+
+    with th.no_grad():
+        actions = dist.get_actions(deterministic=deterministic).cpu().numpy()
+    actions = actions.reshape((-1, *model.action_space.shape))
+    probs = _chosen_probabilities(dist, actions) if actions.ndim == 2 else None
+    return actions, probs
 
 
 def evaluate_policy(
@@ -76,12 +107,13 @@ def evaluate_policy(
                     actions = [controllers[a].act(obs[a], infos.get(a, {})) for a in agents]
                 else:
                     batch = np.stack([np.asarray(obs[a]) for a in agents])
-                    actions, _ = model.predict(batch, deterministic=deterministic)
                     if hasattr(env, "set_forecast_probabilities") and getattr(env, "channel", None) is not None:
-                        probs = announced_probabilities(model, batch, actions)
+                        actions, probs = predict_with_probabilities(model, batch, deterministic)
                         for i, a in enumerate(agents):
                             if probs is not None and a in env.forl_agents:
                                 env.set_forecast_probabilities(a, probs[i])
+                    else:
+                        actions, _ = model.predict(batch, deterministic=deterministic)
                 obs, rewards, _, _, infos = env.step({a: actions[i] for i, a in enumerate(agents)})
                 steps += 1
                 continuous |= _accumulate(agents, infos, rewards, ep_ret, hits, counts)

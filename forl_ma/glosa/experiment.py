@@ -85,7 +85,7 @@ def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int,
         glosa: GLOSA config dict (see :class:`~forl_ma.glosa.GlosaConfig`).
         record: record the first episode's trajectories near the light (for the time-space plot).
     """
-    from forl_ma.agents.evaluation import announced_probabilities
+    from forl_ma.agents.evaluation import predict_with_probabilities
     from forl_ma.glosa.trajectories import TrajectoryRecorder
 
     base, glosa_on, _ = row_spec(row)
@@ -115,12 +115,13 @@ def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int,
                     act = infos[TLS]["green_phase"]  # ignored: SUMO runs the light
                 else:
                     batch = np.asarray(obs[TLS])[None]
-                    acts = model.predict(batch, deterministic=True)[0]
-                    act = acts[0]
-                    if publish_probs:  # the policy's probability of each announced action
-                        probs = announced_probabilities(model, batch, np.asarray(acts).reshape(1, -1))
+                    if publish_probs:  # also the policy's probability of each announced action
+                        acts, probs = predict_with_probabilities(model, batch)
                         if probs is not None:
                             top.set_forecast_probabilities(TLS, probs[0])
+                    else:
+                        acts = model.predict(batch, deterministic=True)[0]
+                    act = acts[0]
                 obs, _, _, _, infos = top.step({TLS: act})
                 h = infos[TLS].get("forecast_hits", {})
                 if L in h:
