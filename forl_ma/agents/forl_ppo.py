@@ -80,14 +80,14 @@ class _ForecastLossMixin:
 
     def _evaluate(self, rollout_data, actions):
         """(values, log_prob, entropy, distribution); the entropy bonus covers the heads that
-        ``entropy_heads`` names."""
+        ``entropy_heads`` names (computed once, for those heads only)."""
+        executed = getattr(self, "entropy_heads", "all") == "executed"
         if hasattr(self.policy, "evaluate_with_distribution"):
-            values, log_prob, entropy, distribution = self.policy.evaluate_with_distribution(
-                rollout_data.observations, actions)
-        else:
-            values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
-            distribution = self.policy.get_distribution(rollout_data.observations)
-        if getattr(self, "entropy_heads", "all") == "executed":
+            return self.policy.evaluate_with_distribution(rollout_data.observations, actions,
+                                                          executed_horizon=self.horizon if executed else None)
+        values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
+        distribution = self.policy.get_distribution(rollout_data.observations)
+        if executed:
             entropy = executed_entropy(distribution, self.horizon)
         return values, log_prob, entropy, distribution
 

@@ -62,8 +62,11 @@ class FoRLActorCriticPolicy(ActorCriticPolicy):
             self.action_dist = UniformMultiCategoricalDistribution(int(space.nvec[0]), len(space.nvec))
         super()._build(lr_schedule)
 
-    def evaluate_with_distribution(self, obs: th.Tensor, actions: th.Tensor):
+    def evaluate_with_distribution(self, obs: th.Tensor, actions: th.Tensor, executed_horizon: int | None = None):
         """``evaluate_actions`` that also returns the distribution (one forward pass for PPO + LC).
+
+        ``executed_horizon``: None gives the joint entropy of all heads (SB3's); L gives the
+        executed head's only (:func:`~forl_ma.agents.loss_conditioning.executed_entropy`).
 
         Returns:
             values (B, 1), log_prob (B,), entropy (B,), distribution.
@@ -78,4 +81,8 @@ class FoRLActorCriticPolicy(ActorCriticPolicy):
         distribution = self._get_action_dist_from_latent(latent_pi)
         log_prob = distribution.log_prob(actions)
         values = self.value_net(latent_vf)
+        if executed_horizon is not None:
+            from forl_ma.agents.loss_conditioning import executed_entropy
+
+            return values, log_prob, executed_entropy(distribution, executed_horizon), distribution
         return values, log_prob, distribution.entropy(), distribution
