@@ -65,8 +65,8 @@ from pathlib import Path
 
 import numpy as np
 
-from forl_ma.glosa.experiment import (GLOSA_DEFAULTS, HORIZON, LABELS, evaluate_row, format_table, plot_rows,
-                                     row_spec, summarise)
+from forl_ma.glosa.experiment import (FORL_WEIGHTS, GLOSA_DEFAULTS, HORIZON, LABELS, TRAIN_ALGO_KWARGS, evaluate_row,
+                                     format_table, plot_rows, row_spec, summarise)
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 ROWS = ("ppo", "ppo_glosa", "ppo_glosa_ft", "forl5", "forl5_glosa", "forl5_glosa_ft", "forl2_glosa_ft",
@@ -80,7 +80,7 @@ def train_kwargs(a) -> dict:
 
 
 def algo_kwargs(a) -> dict:
-    return dict(n_steps=a.n_steps, batch_size=128, n_epochs=5, gamma=0.99, learning_rate=3e-4)
+    return {**TRAIN_ALGO_KWARGS, "n_steps": a.n_steps}
 
 
 def base_config(name: str, seed: int, a):
@@ -152,10 +152,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--eval-seed", type=int, default=1000, help="env seed of the first evaluation episode")
     p.add_argument("--episode-seconds", type=int, default=1200)
     p.add_argument("--n-envs", type=int, default=2)
-    p.add_argument("--n-steps", type=int, default=512, help="PPO rollout steps per env copy")
-    p.add_argument("--kappa", type=float, default=0.1)
-    p.add_argument("--lam", type=float, default=0.5)
-    p.add_argument("--beta", type=float, default=1.0)
+    p.add_argument("--n-steps", type=int, default=TRAIN_ALGO_KWARGS["n_steps"], help="PPO rollout steps per env copy")
+    p.add_argument("--kappa", type=float, default=FORL_WEIGHTS["kappa"])
+    p.add_argument("--lam", type=float, default=FORL_WEIGHTS["lam"])
+    p.add_argument("--beta", type=float, default=FORL_WEIGHTS["beta"])
     p.add_argument("--glosa", default="{}", help="JSON overrides of the GLOSA config")
     p.add_argument("--tau", type=float, default=0.6, help="confidence threshold of the *_conf row")
     p.add_argument("--plot-window", default="300,600", help="time window [s] of the time-space plots")

@@ -65,13 +65,18 @@ def nets(srl_dir: str) -> tuple[str, str]:
 
 
 # ----------------------------------------------------------------------------- workers
+def start_bare(libsumo, net: str, rou: str) -> None:
+    """The bare simulations' SUMO: the env's options (seed 0, no logs, no teleports)."""
+    libsumo.start(["sumo", "-n", net, "-r", rou, "--seed", "0", "--no-step-log", "true", "--no-warnings", "true",
+                   "--duration-log.disable", "true", "--time-to-teleport", "-1"])
+
+
 def run_bare(net: str, rou: str, seconds: int, random_control: bool) -> float:
     import random
 
     import libsumo
 
-    libsumo.start(["sumo", "-n", net, "-r", rou, "--seed", "0", "--no-step-log", "true",
-                   "--no-warnings", "true", "--time-to-teleport", "-1"])
+    start_bare(libsumo, net, rou)
     tls = libsumo.trafficlight.getIDList()[0]
     logic = libsumo.trafficlight.getAllProgramLogics(tls)[0]
     greens = [p.state for p in logic.phases if "y" not in p.state and ("G" in p.state or "g" in p.state)]
@@ -109,8 +114,7 @@ def run_bare_replay(net: str, rou: str, seconds: int) -> float:
     import libsumo
 
     states = record_signal_states(net, rou, seconds)
-    libsumo.start(["sumo", "-n", net, "-r", rou, "--seed", "0", "--no-step-log", "true",
-                   "--no-warnings", "true", "--duration-log.disable", "true", "--time-to-teleport", "-1"])
+    start_bare(libsumo, net, rou)
     tls = libsumo.trafficlight.getIDList()[0]
     shown = None
     t0 = time.perf_counter()

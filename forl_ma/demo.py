@@ -32,8 +32,6 @@ CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints" / "intersection_v0
 DEMO_TIMESTEPS = 50_000
 DEMO_FT_TIMESTEPS = 20_000
 EPISODE_SECONDS = 1200
-ALGO_KWARGS = dict(n_steps=512, batch_size=128, n_epochs=5, gamma=0.99, learning_rate=3e-4)
-FORL = dict(method="rc+lc", horizon=5, kappa=0.1, lam=0.5, beta=1.0)
 #: table row → checkpoint it runs (None: SUMO's fixed-time program)
 ROWS = {"fixed": None, "fixed_glosa": None, "ppo": "ppo", "ppo_glosa": "ppo", "forl5": "forl5",
         "forl5_glosa": "forl5", "forl5_glosa_ft": "forl5_glosa_ft"}
@@ -44,14 +42,14 @@ def train_checkpoints(out: Path, timesteps: int, ft_timesteps: int) -> Path:
     """Train ``ppo`` and ``forl5`` and fine-tune ``forl5`` under GLOSA into ``out``; the same
     calls as ``COMMANDS.sh``'s ``forl-ma train`` / ``forl-ma finetune``."""
     from forl_ma.agents.training import TrainConfig, finetune, train
-    from forl_ma.glosa.experiment import GLOSA_DEFAULTS
+    from forl_ma.glosa.experiment import FORL_WEIGHTS, GLOSA_DEFAULTS, TRAIN_ALGO_KWARGS
 
     env_kwargs = dict(episode_seconds=EPISODE_SECONDS, reward_scale=0.01)
     configs = {
         "ppo": TrainConfig(env="intersection_v0", env_kwargs=env_kwargs, method="ppo", timesteps=timesteps, seed=0,
-                           algo_kwargs=ALGO_KWARGS),
+                           algo_kwargs=TRAIN_ALGO_KWARGS),
         "forl5": TrainConfig(env="intersection_v0", env_kwargs=env_kwargs, timesteps=timesteps, seed=0,
-                             algo_kwargs=ALGO_KWARGS, **FORL),
+                             algo_kwargs=TRAIN_ALGO_KWARGS, method="rc+lc", horizon=5, **FORL_WEIGHTS),
     }
     for name, cfg in configs.items():
         if (out / name).exists():

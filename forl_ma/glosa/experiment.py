@@ -26,6 +26,11 @@ TLS = "A0"
 #: GLOSA settings of the table: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s
 GLOSA_DEFAULTS = dict(penetration=1.0, range_m=250.0, v_min=5.0, a_max=2.0, horizon_s=60.0)
 
+#: SB3 settings of the table's trained agents (``benchmarks/glosa.py``, the shipped demo checkpoints)
+TRAIN_ALGO_KWARGS = dict(n_steps=512, batch_size=128, n_epochs=5, gamma=0.99, learning_rate=3e-4)
+#: FoRL weights of the table's FoRL lights: RC+LC, κ = 0.1, λ = 0.5, β = 1
+FORL_WEIGHTS = dict(kappa=0.1, lam=0.5, beta=1.0)
+
 LABELS = {
     "ppo": "PPO", "ppo_glosa": "PPO + GLOSA", "ppo_glosa_ft": "PPO + GLOSA + FT",
     "forl2": "FoRL IF L=2", "forl5": "FoRL IF L=5", "forl10": "FoRL IF L=10",
