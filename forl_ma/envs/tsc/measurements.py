@@ -1,10 +1,12 @@
-"""Reading lane data from SUMO fast: subscriptions every second, batched reads at decisions.
+"""Reading lane data from SUMO fast: lane-level getters every second, batched reads at decisions.
 
-Per simulated second (the hot path) only *lane-level* values are read: for every incoming
-lane of every signal the number of halting vehicles (speed < 0.1 m/s) and the lane's CO2
-emission [mg/s] (direct getters: cheaper than a subscription read for a handful of lanes),
-and with ``co2="all"`` one ``lane.getAllSubscriptionResults()`` for the CO2 of all other lanes. Network counts (inserted, running, teleports) come from SUMO's cumulative
-``stats.*`` parameters at decisions.
+Per simulated second (the hot path) only *lane-level* values are read, with the raw libsumo
+functions (:class:`~forl_ma.envs.tsc.simulation.FastAPI`): for every incoming lane of every
+signal the number of halting vehicles (speed < 0.1 m/s) and the lane's CO2 emission [mg/s],
+and with ``co2="all"`` the CO2 of every other edge of the network (one ``edge.getCO2Emission``
+per edge; measured cheaper than lane subscriptions, whose per-lane result dicts cost more than
+the calls they save). Network counts (inserted, running, teleports) come from SUMO's
+cumulative ``stats.*`` parameters at decisions.
 Per-vehicle values (distance to the stop line, acceleration) are read only at the decision
 instants, for vehicles on the incoming lanes. No per-vehicle call happens per second.
 """
@@ -14,14 +16,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from traci import constants as tc
 
-_HALT = tc.LAST_STEP_VEHICLE_HALTING_NUMBER
-_CO2 = tc.VAR_CO2EMISSION
 #: ``"all"``: CO2 of every lane of the network (incl. junction-internal) each second, so the
 #: network total is known; ``"incoming"``: only the controlled incoming lanes (reward term);
 #: ``"none"``: no CO2 read (the ``co2`` reward term is then 0).
 CO2_MODES = ("all", "incoming", "none")
+_EMPTY = np.zeros(0)
+_EMPTY_INT = np.zeros(0, dtype=np.intp)
 
 
 @dataclass
@@ -72,6 +73,7 @@ class LaneSampler:
         self._index = {ln: i for i, ln in enumerate(self.lanes)}
         self._sig_idx = [np.array([self._index[ln] for ln in s.incoming_lanes]) for s in self.signals]
         self._lengths = [np.array([s.lane_lengths[ln] for ln in s.incoming_lanes]) for s in self.signals]
+        self._lane_no = [np.arange(len(s.incoming_lanes)) for s in self.signals]
         n = len(self.lanes)
         # plain lists: per-second work on tiny arrays is faster in Python than in numpy
         self._halt_now = [0.0] * n
@@ -82,84 +84,80 @@ class LaneSampler:
         self.conn = None
 
     def bind(self, conn, fast=None) -> None:
-        """Subscribe on a freshly started simulation and zero all accumulators.
+        """Prepare the reads on a freshly started simulation and zero all accumulators.
 
-        ``fast`` is the simulation's :class:`~forl_ma.envs.tsc.simulation.FastAPI`.
+        ``fast`` is the simulation's :class:`~forl_ma.envs.tsc.simulation.FastAPI`. With
+        ``co2="all"`` the rest of the network (every lane that is not a controlled incoming
+        lane, junction-internal lanes included) is read per *edge* where all of an edge's
+        lanes are uncontrolled (one call per edge) and per lane otherwise.
         """
         from forl_ma.envs.tsc.simulation import FastAPI
 
         self.conn = conn
         self.fast = fast if fast is not None else FastAPI(conn)
+        self._other_edges: list[str] = []
+        self._other_lanes: list[str] = []
         if self.co2 == "all":
             mine = set(self.lanes)
+            by_edge: dict[str, list[str]] = {}
             for ln in conn.lane.getIDList():
-                if ln not in mine:
-                    conn.lane.subscribe(ln, (_CO2,))
+                by_edge.setdefault(conn.lane.getEdgeID(ln), []).append(ln)
+            for edge, lanes in by_edge.items():
+                free = [ln for ln in lanes if ln not in mine]
+                if len(free) == len(lanes):
+                    self._other_edges.append(edge)
+                else:
+                    self._other_lanes.extend(free)
         n = len(self.lanes)
         self._halt_now, self._wait, self._co2 = [0.0] * n, [0.0] * n, [0.0] * n
         self._seconds = 0
         self.counters = NetworkCounters()
 
     def sample(self) -> None:
-        """Read this second's subscriptions (call once after every simulated second)."""
+        """Accumulate this second's lane data (call once after every simulated second)."""
         fast = self.fast
-        halting, lane_co2 = fast.lane_halting, fast.lane_co2
-        halt, wait, co2 = self._halt_now, self._wait, self._co2
-        total_h = total_e = other_e = 0.0
-        if self.co2 == "none":
-            for i, ln in enumerate(self.lanes):
-                h = halting(ln)
-                halt[i] = h
-                wait[i] += h
-                total_h += h
-        else:
-            for i, ln in enumerate(self.lanes):
-                h = halting(ln)
-                e = lane_co2(ln)
-                halt[i] = h
-                wait[i] += h
-                co2[i] += e
-                total_h += h
-                total_e += e
-            if self.co2 == "all":  # every other lane: one subscription read
-                for vals in fast.lane_subscription_results().values():
-                    other_e += vals.get(_CO2, 0.0)
-        self._seconds += 1
+        lanes = self.lanes
+        halt = list(map(fast.lane_halting, lanes))
+        self._halt_now = halt
+        self._wait = list(map(float.__add__, self._wait, halt))
         c = self.counters
-        c.waiting_veh_s += total_h
-        c.co2_mg += total_e
-        c.network_co2_mg += total_e + other_e
+        c.waiting_veh_s += sum(halt)
+        if self.co2 != "none":
+            e = list(map(fast.lane_co2, lanes))
+            self._co2 = list(map(float.__add__, self._co2, e))
+            total_e = sum(e)
+            c.co2_mg += total_e
+            if self.co2 == "all":
+                total_e += sum(map(fast.edge_co2, self._other_edges)) + sum(map(fast.lane_co2, self._other_lanes))
+            c.network_co2_mg += total_e
+        self._seconds += 1
 
     def measure(self) -> dict[str, SignalMeasurement]:
         """Per-signal measurement at a decision instant; resets the interval accumulators."""
-        conn = self.conn
-        now = float(conn.simulation.getTime())
-        c, get_stat = self.counters, conn.simulation.getParameter
+        fast = self.fast
+        now = fast.time()
+        c, get_stat = self.counters, fast.stat
         c.departed = int(get_stat("", "stats.vehicles.inserted"))
         c.arrived = c.departed - int(get_stat("", "stats.vehicles.running"))
         c.teleports = int(get_stat("", "stats.teleports.total"))
-        fast = self.fast
         get_ids, get_pos, get_acc = fast.lane_vehicle_ids, fast.vehicle_lane_position, fast.vehicle_acceleration
         get_num = fast.lane_vehicle_number
-        halt_now, wait, co2 = np.array(self._halt_now), np.array(self._wait), np.array(self._co2)
+        halt_now, wait, co2 = np.array(self._halt_now, dtype=float), np.array(self._wait), np.array(self._co2)
         out: dict[str, SignalMeasurement] = {}
-        for s, ix, lengths in zip(self.signals, self._sig_idx, self._lengths):
-            lane_of, pos, acc, counts = [], [], [], []
-            for k, ln in enumerate(s.incoming_lanes):
-                ids = get_ids(ln)
-                n = len(ids)
-                counts.append(n)
-                if n:
-                    lane_of += [k] * n
-                    pos += map(get_pos, ids)
-                    acc += map(get_acc, ids)
-            lane_idx = np.array(lane_of, dtype=np.intp)
+        for s, ix, lengths, lane_no in zip(self.signals, self._sig_idx, self._lengths, self._lane_no):
+            per_lane = list(map(get_ids, s.incoming_lanes))
+            counts = list(map(len, per_lane))
+            ids = [v for lane_ids in per_lane for v in lane_ids]
+            if ids:
+                lane_idx = np.repeat(lane_no, counts)
+                distance = lengths[lane_idx] - np.array(list(map(get_pos, ids)))
+                accel = np.array(list(map(get_acc, ids)))
+            else:
+                lane_idx, distance, accel = _EMPTY_INT, _EMPTY, _EMPTY
             out[s.id] = SignalMeasurement(
-                now=now, vehicle_lane=lane_idx,
-                vehicle_distance=lengths[lane_idx] - np.array(pos, dtype=float),
-                vehicle_accel=np.array(acc, dtype=float),
+                now=now, vehicle_lane=lane_idx, vehicle_distance=distance, vehicle_accel=accel,
                 halting=halt_now[ix], vehicles=np.array(counts, dtype=float),
-                outgoing_vehicles=np.array([get_num(ln) for ln in s.outgoing_lanes], dtype=float),
+                outgoing_vehicles=np.array(list(map(get_num, s.outgoing_lanes)), dtype=float),
                 waiting_veh_s=wait[ix], co2_mg=co2[ix], seconds=self._seconds,
             )
         n = len(self.lanes)

@@ -44,6 +44,7 @@ from forl_ma.envs.tsc.observations import DefaultObservation
 from forl_ma.envs.tsc.rewards import DEFAULT_WEIGHTS, reward_terms, weighted_reward
 from forl_ma.envs.tsc.simulation import Simulation, SimulationError
 from forl_ma.envs.tsc.traffic_signal import TrafficSignal
+from forl_ma.envs.tsc.trips import SUMO_ARGS as TRIP_RECORDER_ARGS, TripRecorder
 
 StepListener = Callable[["TSCParallelEnv"], Any]
 SUMO_PROGRAMS = ("static", "actuated")
@@ -94,7 +95,8 @@ class TSCParallelEnv(ParallelEnv):
         ``"none"`` no CO2 at all (reward term 0; fastest, like sumo-rl's default).
     vehicle_records:
         Record every vehicle's trip with SUMO's tripinfo device (waiting time, stops, ...),
-        the source of the episode metrics. ``False`` is ~15% faster SUMO; the episode metrics
+        the source of the episode metrics (read through libsumo as vehicles arrive, see
+        :mod:`.trips`; no output file). ``False`` saves that; the episode metrics
         then come from the lane counters (``mean_waiting_time_s`` = halting vehicle-seconds
         on the controlled incoming lanes / vehicles inserted; ``stops_per_vehicle`` NaN).
     emissions_device:
@@ -223,6 +225,8 @@ class TSCParallelEnv(ParallelEnv):
         self._base_seed = int(seed)
         self._episode = 0
         self._sampler = LaneSampler(self.signals.values(), co2=co2)
+        #: reads the trip records while SUMO runs (not with the emissions device: file instead)
+        self._trips = TripRecorder() if vehicle_records and not emissions_device else None
         self.sim: Simulation | None = None
         self._step_listeners: list[StepListener] = []
         self._reset_listeners: list[StepListener] = []
@@ -317,12 +321,13 @@ class TSCParallelEnv(ParallelEnv):
         args = ["-n", self.net_file, "-r", self.route_file, "--seed", str(seed),
                 "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
                 "--time-to-teleport", str(self.time_to_teleport), "--begin", str(self.begin_seconds)]
-        if self.vehicle_records_enabled:
-            args += ["--tripinfo-output", self._tripinfo, "--tripinfo-output.write-unfinished", "true"]
+        if self.emissions_device:  # per-vehicle CO2 is only in the tripinfo file
+            args += ["--tripinfo-output", self._tripinfo, "--tripinfo-output.write-unfinished", "true",
+                     "--device.emissions.probability", "1"]
+        elif self.vehicle_records_enabled:
+            args += list(TRIP_RECORDER_ARGS)
         if self.additional_files:
             args += ["-a", ",".join(self.additional_files)]
-        if self.emissions_device:
-            args += ["--device.emissions.probability", "1"]
         if self.render_mode == "human":
             args += ["--start", "true", "--quit-on-end", "true"]
         return args + self.sumo_args
@@ -346,6 +351,8 @@ class TSCParallelEnv(ParallelEnv):
                 pid = ACTUATED_PROGRAM_ID if prog == "actuated" else sig.program_id
                 sig.bind(conn, now, external=prog, program_id=pid)
             self._sampler.bind(conn, self.sim.fast)
+            if self._trips is not None:
+                self._trips.bind(conn)
             for fn in self._reset_listeners:
                 fn(self)
             self.agents = list(self.possible_agents)
@@ -366,6 +373,8 @@ class TSCParallelEnv(ParallelEnv):
             sig.tick()
         self.sim.step()
         self._sampler.sample()
+        if self._trips is not None:
+            self._trips.sample(self.sim.time)
         for fn in self._step_listeners:
             fn(self)
 
@@ -479,13 +488,16 @@ class TSCParallelEnv(ParallelEnv):
     def _finish_episode(self) -> None:
         teleports = self._sampler.counters.teleports
         c = self._sampler.counters
+        if self._trips is not None:
+            self.vehicle_records = self._trips.finish(self.sim.time)
         self._close_sim()  # flushes tripinfo (write-unfinished) to disk
-        if self.vehicle_records_enabled:
+        if self.emissions_device:
             self.vehicle_records = parse_tripinfo(self._tripinfo)
             try:
                 os.remove(self._tripinfo)
             except OSError:
                 pass
+        if self.vehicle_records_enabled:
             self.episode_metrics = summarize(self.vehicle_records, teleports=teleports)
         else:
             self.episode_metrics = {

@@ -96,23 +96,28 @@ class FastAPI:
             raw = None
         if raw is not None and all(hasattr(raw, n) for n in (
                 "simulation_step", "lane_getLastStepVehicleIDs", "vehicle_getLanePosition",
-                "vehicle_getAcceleration", "lane_getLastStepVehicleNumber", "lane_getAllSubscriptionResults",
-                "lane_getLastStepHaltingNumber", "lane_getCO2Emission")):
+                "vehicle_getAcceleration", "lane_getLastStepVehicleNumber",
+                "lane_getLastStepHaltingNumber", "lane_getCO2Emission", "edge_getCO2Emission",
+                "simulation_getTime", "simulation_getParameter")):
             self.lane_halting = raw.lane_getLastStepHaltingNumber
             self.lane_co2 = raw.lane_getCO2Emission
+            self.edge_co2 = raw.edge_getCO2Emission
+            self.time = raw.simulation_getTime
+            self.stat = raw.simulation_getParameter
             self.step = raw.simulation_step
             self.lane_vehicle_ids = raw.lane_getLastStepVehicleIDs
             self.lane_vehicle_number = raw.lane_getLastStepVehicleNumber
-            self.lane_subscription_results = raw.lane_getAllSubscriptionResults
             self.vehicle_lane_position = raw.vehicle_getLanePosition
             self.vehicle_acceleration = raw.vehicle_getAcceleration
         else:
             self.step = conn.simulationStep
             self.lane_halting = conn.lane.getLastStepHaltingNumber
             self.lane_co2 = conn.lane.getCO2Emission
+            self.edge_co2 = conn.edge.getCO2Emission
+            self.time = conn.simulation.getTime
+            self.stat = conn.simulation.getParameter
             self.lane_vehicle_ids = conn.lane.getLastStepVehicleIDs
             self.lane_vehicle_number = conn.lane.getLastStepVehicleNumber
-            self.lane_subscription_results = conn.lane.getAllSubscriptionResults
             self.vehicle_lane_position = conn.vehicle.getLanePosition
             self.vehicle_acceleration = conn.vehicle.getAcceleration
 
