@@ -18,7 +18,14 @@ Random actions, 3 s decisions, on sumo-rl's ``single-intersection`` network and 
 - ``ours_lean``     ``co2="none", vehicle_records=False`` (no CO2, no tripinfo device: the same
                     simulation work as sumo-rl, which computes neither);
 - ``sumo_rl``       ``sumo_rl.SumoEnvironment(single_agent=True, delta_time=3)`` as a new user
-                    gets it (TraCI); ``sumo_rl_libsumo`` the same with ``LIBSUMO_AS_TRACI=1``.
+                    gets it (TraCI); ``sumo_rl_libsumo`` the same with ``LIBSUMO_AS_TRACI=1``;
+- ``bare_replay_sumo_rl``  bare libsumo stepping *exactly* the simulation ``sumo_rl_libsumo``
+                    makes (its SUMO options, its light states second by second): sumo-rl's
+                    own floor, i.e. the most any env could reach on sumo-rl's traffic.
+
+Random actions: uniform over the allowed greens (``info["action_mask"]``) with Python's
+``random`` for our env, ``action_space.sample()`` for sumo-rl (which ignores a change that its
+min-green rule forbids) — the same switching rule (2 s yellow, 5 s min green, 3 s decisions).
 
 Every measurement runs in a fresh subprocess (libsumo: one simulation per process); the
 configurations are interleaved over ``--rounds`` rounds and the median is reported, with
@@ -46,7 +53,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_SRL_DIR = os.path.expanduser("~/.cache/forl_ma/sumo_rl")
 KINDS = ("bare_static", "bare_random", "bare_replay", "ours", "ours_no_co2", "ours_lean", "sumo_rl", "sumo_rl_libsumo",
-         "grid_v0")
+         "bare_replay_sumo_rl", "grid_v0")
 GRID_SECONDS = 900  # grid_v0 under random actions jams (slow SUMO): a shorter run suffices
 
 
@@ -130,7 +137,7 @@ def run_bare_replay(net: str, rou: str, seconds: int) -> float:
 
 def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0", records: bool = True,
              listener=None) -> float:
-    import numpy as np
+    import random
 
     sys.path.insert(0, ROOT)
     from forl_ma.envs import registry
@@ -144,20 +151,23 @@ def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0
     if listener is not None:
         env.add_step_listener(listener)
     obs, infos = env.reset(seed=0)
-    rng = np.random.default_rng(0)
+    rng = random.Random(0)
     t0 = time.perf_counter()
     while env.agents:
         acts = {}
         for a in env.agents:
             m = infos[a].get("action_mask")
-            acts[a] = int(rng.integers(env.action_space(a).n)) if m is None else int(rng.choice(np.flatnonzero(m)))
+            n = env.action_space(a).n
+            acts[a] = rng.randrange(n) if m is None else rng.choice([i for i in range(n) if m[i]])
         obs, r, te, tr, infos = env.step(acts)
     el = time.perf_counter() - t0
     env.close()
     return seconds / el
 
 
-def run_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str, use_libsumo: bool) -> float:
+def run_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str, use_libsumo: bool, record=None) -> float:
+    """sumo-rl's env with random actions; ``record(libsumo)`` (libsumo only) is called after
+    every SUMO step it makes (to record its light states)."""
     if use_libsumo:
         os.environ["LIBSUMO_AS_TRACI"] = "1"
     if "SUMO_HOME" not in os.environ:  # sumo-rl insists on it; the eclipse-sumo wheel knows it
@@ -172,14 +182,56 @@ def run_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str, use_libsumo: boo
                           sumo_seed=0, sumo_warnings=False)
     env.reset(seed=0)
     env.action_space.seed(0)
+    if record is not None:  # env.sumo: the traci module, libsumo's functions copied into it
+        step = env.sumo.simulationStep
+
+        def recording_step(*args):
+            step(*args)
+            record(env.sumo)
+
+        env.sumo.simulationStep = recording_step
     t0 = time.perf_counter()
     done = False
     while not done:
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         done = term or trunc
     el = time.perf_counter() - t0
+    if record is not None:
+        env.sumo.simulationStep = step
     env.close()
     return seconds / el
+
+
+def run_bare_replay_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str) -> float:
+    """Bare libsumo stepping the simulation sumo-rl (libsumo) makes: its light states recorded
+    in an untimed run, replayed with its SUMO command line and its libsumo, 1 s steps."""
+    os.environ["LIBSUMO_AS_TRACI"] = "1"
+    import traci  # with LIBSUMO_AS_TRACI, traci is libsumo's functions under traci's name
+
+    states: list[str] = []
+    cmds: list[list[str]] = []
+    start = traci.start
+
+    def capturing_start(cmd, *args, **kwargs):  # sumo-rl's own SUMO command line
+        cmds.append(list(cmd))
+        return start(cmd, *args, **kwargs)
+
+    traci.start = capturing_start
+    run_sumo_rl(net, rou, seconds, srl_dir, True,
+                record=lambda ls: states.append(ls.trafficlight.getRedYellowGreenState(ls.trafficlight.getIDList()[0])))
+    traci.start = start
+    traci.start(cmds[-1])
+    tls = traci.trafficlight.getIDList()[0]
+    shown = None
+    t0 = time.perf_counter()
+    for t in range(min(seconds, len(states))):
+        if states[t] != shown:
+            shown = states[t]
+            traci.trafficlight.setRedYellowGreenState(tls, shown)
+        traci.simulationStep(t + 1)
+    el = time.perf_counter() - t0
+    traci.close()
+    return min(seconds, len(states)) / el
 
 
 def worker_main(argv: list[str]) -> None:
@@ -203,6 +255,8 @@ def worker_main(argv: list[str]) -> None:
         v = run_sumo_rl(net, rou, seconds, srl, False)
     elif kind == "sumo_rl_libsumo":
         v = run_sumo_rl(net, rou, seconds, srl, True)
+    elif kind == "bare_replay_sumo_rl":
+        v = run_bare_replay_sumo_rl(net, rou, seconds, srl)
     elif kind in ("grid_v0", "intersection_v0", "arterial_v0"):
         v = run_ours("", "", min(seconds, GRID_SECONDS), "all", env_name=kind)
     else:
@@ -262,7 +316,8 @@ def main() -> None:
     pairs = [("ours", "sumo_rl"), ("ours_lean", "sumo_rl"), ("ours", "sumo_rl_libsumo"),
              ("ours_lean", "sumo_rl_libsumo"), ("bare_static", "ours"), ("bare_random", "ours"),
              ("bare_random", "ours_no_co2"), ("bare_random", "ours_lean"), ("bare_static", "ours_lean"),
-             ("bare_replay", "ours"), ("bare_replay", "ours_lean")]
+             ("bare_replay", "ours"), ("bare_replay", "ours_lean"), ("bare_replay_sumo_rl", "sumo_rl_libsumo"),
+             ("bare_replay", "sumo_rl_libsumo")]
     # ratios paired within each round (the machine's load drifts between rounds), then median
     ratios = {f"{a} / {b}": statistics.median(x / y for x, y in zip(samples[a], samples[b]))
               for a, b in pairs if a in samples and b in samples}
