@@ -1,7 +1,9 @@
 """Episode metrics from per-vehicle records (SUMO's tripinfo device, computed in C++).
 
-Each vehicle that departed gets a :class:`VehicleRecord` (SUMO ``--tripinfo-output`` with
-``write-unfinished``, and the emissions device for CO2). :func:`summarize` turns any list of
+Each vehicle that departed gets a :class:`VehicleRecord`: read through libsumo as it arrives
+(:mod:`forl_ma.envs.tsc.trips`), or parsed from a ``--tripinfo-output`` file with
+``write-unfinished`` (:func:`parse_tripinfo`; needed for the emissions device's per-vehicle
+CO2). Both give the same numbers. :func:`summarize` turns any list of
 records into the episode metrics, and :func:`summarize_by` splits them by a per-vehicle
 group function — e.g. GLOSA-equipped vs. not:
 ``summarize_by(records, lambda r: r.vehicle_id in equipped)``.

@@ -18,7 +18,8 @@ and :mod:`~forl_ma.envs.tsc.metrics` for what the agents see and what is reporte
 - ``metrics``: running counts since reset (``departed``, ``arrived``, ``teleports``,
   ``waiting_veh_s`` and ``co2_kg`` on the controlled incoming lanes, ``network_co2_kg``,
   ``running_mean_waiting_s`` = waiting_veh_s / departed);
-- at truncation also ``episode_metrics`` (network-wide, from SUMO's tripinfo records, see
+- at truncation also ``episode_metrics`` (network-wide, from SUMO's tripinfo device, read as
+  vehicles arrive by :class:`~forl_ma.envs.tsc.trips.TripRecorder`, see
   :func:`forl_ma.envs.tsc.metrics.summarize`): ``mean_waiting_time_s``, ``total_co2_kg``,
   ``stops_per_vehicle``, ``throughput``, ``teleports``, ... The per-vehicle records of the
   last episode stay available as :attr:`TSCParallelEnv.vehicle_records`.
