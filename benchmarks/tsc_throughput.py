@@ -115,24 +115,29 @@ def record_signal_states(net: str, rou: str, seconds: int) -> list[str]:
     return states
 
 
+def replay(api, states: list[str]) -> float:
+    """Step the started simulation ``api`` (libsumo, or traci as libsumo) one second at a time,
+    setting the light's recorded state only when it changes; nothing read. Sim-s per wall-s."""
+    tls = api.trafficlight.getIDList()[0]
+    shown = None
+    t0 = time.perf_counter()
+    for t, state in enumerate(states):
+        if state != shown:
+            shown = state
+            api.trafficlight.setRedYellowGreenState(tls, shown)
+        api.simulationStep(t + 1)
+    el = time.perf_counter() - t0
+    api.close()
+    return len(states) / el
+
+
 def run_bare_replay(net: str, rou: str, seconds: int) -> float:
-    """Bare libsumo stepping the simulation our env makes: the recorded signal states set
-    (only when they change), 1 s steps, nothing read."""
+    """Bare libsumo stepping the simulation our env makes: the recorded signal states."""
     import libsumo
 
     states = record_signal_states(net, rou, seconds)
     start_bare(libsumo, net, rou)
-    tls = libsumo.trafficlight.getIDList()[0]
-    shown = None
-    t0 = time.perf_counter()
-    for t in range(seconds):
-        if states[t] != shown:
-            shown = states[t]
-            libsumo.trafficlight.setRedYellowGreenState(tls, shown)
-        libsumo.simulationStep(t + 1)
-    el = time.perf_counter() - t0
-    libsumo.close()
-    return seconds / el
+    return replay(libsumo, states)
 
 
 def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0", records: bool = True,
@@ -221,17 +226,7 @@ def run_bare_replay_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str) -> f
                 record=lambda ls: states.append(ls.trafficlight.getRedYellowGreenState(ls.trafficlight.getIDList()[0])))
     traci.start = start
     traci.start(cmds[-1])
-    tls = traci.trafficlight.getIDList()[0]
-    shown = None
-    t0 = time.perf_counter()
-    for t in range(min(seconds, len(states))):
-        if states[t] != shown:
-            shown = states[t]
-            traci.trafficlight.setRedYellowGreenState(tls, shown)
-        traci.simulationStep(t + 1)
-    el = time.perf_counter() - t0
-    traci.close()
-    return min(seconds, len(states)) / el
+    return replay(traci, states[:seconds])
 
 
 def worker_main(argv: list[str]) -> None:
@@ -328,6 +323,17 @@ def main() -> None:
     print("\nratios (paired per round, median):")
     for k, v in ratios.items():
         print(f"{k:30s} {v:6.2f}x")
+    # the issue's two targets, and the bound the first one runs into
+    targets = [("ours / sumo_rl_libsumo", ">=", 2.0), ("ours / sumo_rl", ">=", 2.0),
+               ("bare_replay / ours", "<=", 1.5), ("bare_replay / ours_lean", "<=", 1.5)]
+    print("\ntargets (issue 3): ours >= 2x sumo-rl, bare libsumo on the same traffic <= 1.5x ours")
+    for k, op, bound in targets:
+        if k in ratios:
+            met = ratios[k] >= bound if op == ">=" else ratios[k] <= bound
+            print(f"  {k:30s} {ratios[k]:6.2f}x  {op} {bound:g}: {'met' if met else 'NOT met'}")
+    if "bare_replay_sumo_rl / sumo_rl_libsumo" in ratios:
+        print(f"  no env on libsumo can exceed sumo-rl's floor: bare replay of sumo-rl's own simulation is "
+              f"{ratios['bare_replay_sumo_rl / sumo_rl_libsumo']:.2f}x sumo-rl (libsumo)")
     sys.path.insert(0, ROOT)
     from forl_ma.utils import write_csv_atomic, write_json_atomic
 

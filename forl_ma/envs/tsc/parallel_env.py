@@ -325,8 +325,9 @@ class TSCParallelEnv(ParallelEnv):
         if self.emissions_device:  # per-vehicle CO2 is only in the tripinfo file
             args += ["--tripinfo-output", self._tripinfo, "--tripinfo-output.write-unfinished", "true",
                      "--device.emissions.probability", "1"]
-        elif self.vehicle_records_enabled:
-            args += list(TRIP_RECORDER_ARGS)
+        elif self.vehicle_records_enabled:  # (options the user set in sumo_args win: SUMO rejects repeats)
+            opts = list(TRIP_RECORDER_ARGS)
+            args += [x for k, v in zip(opts[::2], opts[1::2]) if k not in self.sumo_args for x in (k, v)]
         if self.additional_files:
             args += ["-a", ",".join(self.additional_files)]
         if self.render_mode == "human":
