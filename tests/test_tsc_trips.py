@@ -37,3 +37,23 @@ def test_no_trip_records_when_disabled():
     assert env.vehicle_records == []
     assert infos[env.possible_agents[0]]["episode_metrics"]["vehicles"] >= 0
     env.close()
+
+
+def _episode(backend):
+    env = intersection_v0.parallel_env(episode_seconds=240, backend=backend)
+    env.reset(seed=5)
+    k, rewards = 0, []
+    while env.agents:
+        k += 1
+        _, r, _, _, infos = env.step({a: (k // 3) % env.action_space(a).n for a in env.agents})
+        rewards.append(r)
+    out = env.vehicle_records, infos["A0"]["episode_metrics"], rewards
+    env.close()
+    return out
+
+
+def test_traci_backend_gives_the_same_records_metrics_and_rewards():
+    recs_l, metrics_l, rewards_l = _episode("libsumo")
+    recs_t, metrics_t, rewards_t = _episode("traci")
+    assert len(recs_l) > 20 and recs_l == recs_t
+    assert metrics_l == metrics_t and rewards_l == rewards_t
