@@ -36,7 +36,8 @@ and the aggregate throughput of 1, 2 and 4 concurrent worker processes each runn
 sumo-rl is installed only for this benchmark, with ``pip install --no-deps --target``
 into ``--sumo-rl-dir`` (default ``~/.cache/forl_ma/sumo_rl``); it is never a dependency.
 
-Usage:  ``python benchmarks/tsc_throughput.py [--seconds 3600] [--rounds 3]``
+Usage:  ``python benchmarks/tsc_throughput.py [--seconds 3600] [--rounds 7]`` (about 12 min here:
+sumo-rl on TraCI runs at ~80 sim-s per wall-s; ``--kinds`` without ``sumo_rl`` takes ~2 min).
 Writes ``results/tsc_throughput.json`` and ``.csv``.
 """
 
@@ -281,7 +282,7 @@ def main() -> None:
         return
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=int, default=3600, help="simulated seconds per run")
-    ap.add_argument("--rounds", type=int, default=3, help="interleaved repetitions (median reported)")
+    ap.add_argument("--rounds", type=int, default=7, help="interleaved repetitions (median and best reported)")
     ap.add_argument("--sumo-rl-dir", default=DEFAULT_SRL_DIR)
     ap.add_argument("--skip-workers", action="store_true", help="skip the 1/2/4 worker-process figure")
     ap.add_argument("--kinds", default=",".join(KINDS), help="comma-separated subset of: " + ", ".join(KINDS))
@@ -316,30 +317,36 @@ def main() -> None:
     # ratios paired within each round (the machine's load drifts between rounds), then median
     ratios = {f"{a} / {b}": statistics.median(x / y for x, y in zip(samples[a], samples[b]))
               for a, b in pairs if a in samples and b in samples}
+    # best of the rounds (the least-disturbed run of each kind, as timeit reports): on a shared
+    # VM whose speed drifts within a round this is the steadier statistic
+    best = {k: max(v) for k, v in samples.items()}
+    best_ratios = {f"{a} / {b}": best[a] / best[b] for a, b in pairs if a in samples and b in samples}
     print(f"\nsingle-intersection (sumo-rl), {args.seconds} s, 3 s decisions, random actions, cpu={os.cpu_count()}")
     print(f"{'config':58s} {'sim-s/wall-s':>12s}  samples")
     for row in rows:
         print(f"{row['config']:58s} {row['median_sim_s_per_wall_s']:12.0f}  {row['samples']}")
-    print("\nratios (paired per round, median):")
+    print(f"\n{'ratio':40s} {'paired median':>13s} {'best of rounds':>15s}")
     for k, v in ratios.items():
-        print(f"{k:30s} {v:6.2f}x")
+        print(f"{k:40s} {v:12.2f}x {best_ratios[k]:14.2f}x")
     # the issue's two targets, and the bound the first one runs into
     targets = [("ours / sumo_rl_libsumo", ">=", 2.0), ("ours / sumo_rl", ">=", 2.0),
                ("bare_replay / ours", "<=", 1.5), ("bare_replay / ours_lean", "<=", 1.5)]
     print("\ntargets (issue 3): ours >= 2x sumo-rl, bare libsumo on the same traffic <= 1.5x ours")
     for k, op, bound in targets:
         if k in ratios:
-            met = ratios[k] >= bound if op == ">=" else ratios[k] <= bound
-            print(f"  {k:30s} {ratios[k]:6.2f}x  {op} {bound:g}: {'met' if met else 'NOT met'}")
-    if "bare_replay_sumo_rl / sumo_rl_libsumo" in ratios:
-        print(f"  no env on libsumo can exceed sumo-rl's floor: bare replay of sumo-rl's own simulation is "
-              f"{ratios['bare_replay_sumo_rl / sumo_rl_libsumo']:.2f}x sumo-rl (libsumo)")
+            met = [(r >= bound if op == ">=" else r <= bound) for r in (ratios[k], best_ratios[k])]
+            print(f"  {k:30s} {ratios[k]:6.2f}x / {best_ratios[k]:6.2f}x  {op} {bound:g}: "
+                  + " / ".join("met" if m else "NOT met" for m in met))
+    k = "bare_replay_sumo_rl / sumo_rl_libsumo"
+    if k in ratios:
+        print(f"  sumo-rl's floor (bare libsumo replaying sumo-rl's own simulation, nothing read): "
+              f"{ratios[k]:.2f}x / {best_ratios[k]:.2f}x sumo-rl (libsumo); no env can be faster than its floor")
     sys.path.insert(0, ROOT)
     from forl_ma.utils import write_csv_atomic, write_json_atomic
 
     write_json_atomic(os.path.join(args.out, "tsc_throughput.json"), {
         "seconds": args.seconds, "rounds": args.rounds, "samples": samples, "median": med, "workers": workers,
-        "ratios": ratios, "cpu_count": os.cpu_count(), "load_avg_at_end": os.getloadavg()})
+        "ratios": ratios, "best": best, "best_ratios": best_ratios, "cpu_count": os.cpu_count(), "load_avg_at_end": os.getloadavg()})
     write_csv_atomic(os.path.join(args.out, "tsc_throughput.csv"), rows)
     print(f"\nwrote {args.out}/tsc_throughput.json and .csv")
 
