@@ -90,7 +90,7 @@ class TSCParallelEnv(ParallelEnv):
         actuated program built from it (gap-based, minDur 5 s, maxDur 2× the green).
         Their actions are validated but not applied; ``infos`` report what SUMO shows.
     co2:
-        How CO2 is measured (HBEFA, per simulated second, lane subscriptions):
+        How CO2 is measured (SUMO's emission model, every simulated second, lane/edge getters):
         ``"all"`` (default) every lane of the network, giving the episode's ``total_co2_kg``;
         ``"incoming"`` only the controlled incoming lanes (reward term; ``total_co2_kg`` NaN);
         ``"none"`` no CO2 at all (reward term 0; fastest, like sumo-rl's default).
@@ -492,7 +492,7 @@ class TSCParallelEnv(ParallelEnv):
         c = self._sampler.counters
         if self._trips is not None:
             self.vehicle_records = self._trips.finish(self.sim.time)
-        self._close_sim()  # flushes tripinfo (write-unfinished) to disk
+        self._close_sim()  # (with the emissions device: flushes tripinfo, write-unfinished, to disk)
         if self.emissions_device:
             self.vehicle_records = parse_tripinfo(self._tripinfo)
             try:

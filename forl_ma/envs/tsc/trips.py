@@ -1,7 +1,8 @@
 """Per-vehicle trip records read from SUMO's tripinfo device while the simulation runs.
 
 SUMO's ``--tripinfo-output`` formats an XML element per vehicle and the env then parses the
-file: together about a fifth of an episode's wall time on a single intersection. This
+file: together about a tenth of an episode's wall time on a single intersection (writing ~10 %
+of SUMO's step time, parsing 15-30 ms per 3600 s episode, measured on sumo-rl's network). This
 recorder gets the same numbers without a file: every vehicle carries the tripinfo device
 (``--device.tripinfo.probability 1``, computed in C++), arrived vehicles stay readable for one
 second (``--keep-after-arrival 1``; they are off the network, the traffic is unchanged), and
