@@ -58,6 +58,13 @@ class NetworkCounters:
     extra: dict = field(default_factory=dict)
 
 
+def _as_slice(idx: list[int]):
+    """``slice`` for contiguous indices (a view, cheaper than fancy indexing), else an array."""
+    if idx and idx == list(range(idx[0], idx[0] + len(idx))):
+        return slice(idx[0], idx[0] + len(idx))
+    return np.array(idx, dtype=np.intp)
+
+
 class LaneSampler:
     """Subscribes to the lanes of ``signals`` and accumulates per-second lane data."""
 
@@ -71,7 +78,7 @@ class LaneSampler:
             lanes.extend(s.incoming_lanes)
         self.lanes = list(dict.fromkeys(lanes))
         self._index = {ln: i for i, ln in enumerate(self.lanes)}
-        self._sig_idx = [np.array([self._index[ln] for ln in s.incoming_lanes]) for s in self.signals]
+        self._sig_idx = [_as_slice([self._index[ln] for ln in s.incoming_lanes]) for s in self.signals]
         self._lengths = [np.array([s.lane_lengths[ln] for ln in s.incoming_lanes]) for s in self.signals]
         self._lane_no = [np.arange(len(s.incoming_lanes)) for s in self.signals]
         n = len(self.lanes)
