@@ -30,8 +30,9 @@ min-green rule forbids) — the same switching rule (2 s yellow, 5 s min green, 
 Every measurement runs in a fresh subprocess (libsumo: one simulation per process); the
 configurations are interleaved over ``--rounds`` rounds and the median is reported, with
 the two ratios ours / sumo_rl and bare / ours. Also ``grid_v0`` (4 lights, its own demand)
-and the aggregate throughput of 1, 2 and 4 concurrent worker processes each running ``ours``
-(wall time incl. interpreter start and SUMO load; bounded by the machine's cores).
+and the aggregate throughput of 1, 2 and 4 concurrent worker processes each running ``ours``:
+the sum of their in-loop rates (steady state) and simulated seconds over the wall time incl.
+interpreter start and SUMO load (bounded by the machine's cores).
 
 sumo-rl is installed only for this benchmark, with ``pip install --no-deps --target``
 into ``--sumo-rl-dir`` (default ``~/.cache/forl_ma/sumo_rl``); it is never a dependency.
@@ -260,8 +261,10 @@ def worker_main(argv: list[str]) -> None:
     print(json.dumps({"sim_s_per_wall_s": v}))
 
 
-def measure(kind: str, seconds: int, net: str, rou: str, srl: str, n_procs: int = 1) -> float:
-    """Aggregate sim-s per wall-s of ``n_procs`` concurrent subprocesses running ``kind``."""
+def measure(kind: str, seconds: int, net: str, rou: str, srl: str, n_procs: int = 1) -> float | tuple[float, float]:
+    """Sim-s per wall-s of one subprocess running ``kind`` (timed inside it: no interpreter start,
+    no SUMO load); with ``n_procs > 1`` concurrent ones, ``(Σ of their in-loop rates, n · seconds /
+    wall time incl. start-up)``."""
     cmd = [sys.executable, os.path.abspath(__file__), "--worker", kind, str(seconds), net, rou, srl]
     t0 = time.perf_counter()
     procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(n_procs)]
@@ -272,8 +275,8 @@ def measure(kind: str, seconds: int, net: str, rou: str, srl: str, n_procs: int 
             raise RuntimeError(f"{kind} worker failed")
     rates = [json.loads(o.strip().splitlines()[-1])["sim_s_per_wall_s"] for o in outs]
     if n_procs == 1:
-        return rates[0]  # timed inside the worker (excludes interpreter start / sim load)
-    return n_procs * seconds / wall  # includes start-up of every worker
+        return rates[0]
+    return sum(rates), n_procs * seconds / wall
 
 
 def main() -> None:
@@ -306,9 +309,14 @@ def main() -> None:
     workers = {}
     if not args.skip_workers:
         for n in (1, 2, 4):
-            workers[n] = measure("ours_workers", args.seconds, net, rou, srl, n_procs=n)
-            rows.append({"config": f"ours x{n} worker processes (aggregate, incl. start-up)",
-                         "median_sim_s_per_wall_s": round(workers[n], 1), "samples": ""})
+            if n == 1:  # one process alone: the same two figures
+                t0 = time.perf_counter()
+                rate = measure("ours_workers", args.seconds, net, rou, srl)
+                workers[n] = (rate, args.seconds / (time.perf_counter() - t0))
+            else:
+                workers[n] = measure("ours_workers", args.seconds, net, rou, srl, n_procs=n)
+            rows.append({"config": f"ours x{n} worker processes, aggregate (in-loop / incl. start-up)",
+                         "median_sim_s_per_wall_s": round(workers[n][0], 1), "samples": f"{workers[n][1]:.0f}"})
     pairs = [("ours", "sumo_rl"), ("ours_lean", "sumo_rl"), ("ours", "sumo_rl_libsumo"),
              ("ours_lean", "sumo_rl_libsumo"), ("bare_static", "ours"), ("bare_random", "ours"),
              ("bare_random", "ours_no_co2"), ("bare_random", "ours_lean"), ("bare_static", "ours_lean"),
