@@ -309,13 +309,16 @@ def main() -> None:
     workers = {}
     if not args.skip_workers:
         for n in (1, 2, 4):
-            if n == 1:  # one process alone: the same two figures
-                t0 = time.perf_counter()
-                rate = measure("ours_workers", args.seconds, net, rou, srl)
-                workers[n] = (rate, args.seconds / (time.perf_counter() - t0))
-            else:
-                workers[n] = measure("ours_workers", args.seconds, net, rou, srl, n_procs=n)
-            rows.append({"config": f"ours x{n} worker processes, aggregate (in-loop / incl. start-up)",
+            tries = []
+            for _ in range(args.rounds):  # best of the rounds, like the ratios' second statistic
+                if n == 1:  # one process alone: the same two figures
+                    t0 = time.perf_counter()
+                    rate = measure("ours_workers", args.seconds, net, rou, srl)
+                    tries.append((rate, args.seconds / (time.perf_counter() - t0)))
+                else:
+                    tries.append(measure("ours_workers", args.seconds, net, rou, srl, n_procs=n))
+            workers[n] = max(tries)
+            rows.append({"config": f"ours x{n} worker processes, best aggregate (in-loop / incl. start-up)",
                          "median_sim_s_per_wall_s": round(workers[n][0], 1), "samples": f"{workers[n][1]:.0f}"})
     pairs = [("ours", "sumo_rl"), ("ours_lean", "sumo_rl"), ("ours", "sumo_rl_libsumo"),
              ("ours_lean", "sumo_rl_libsumo"), ("bare_static", "ours"), ("bare_random", "ours"),
