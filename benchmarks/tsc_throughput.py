@@ -29,7 +29,9 @@ min-green rule forbids) — the same switching rule (2 s yellow, 5 s min green, 
 
 Every measurement runs in a fresh subprocess (libsumo: one simulation per process); the
 configurations are interleaved over ``--rounds`` rounds and the median is reported, with
-the two ratios ours / sumo_rl and bare / ours. Also ``grid_v0`` (4 lights, its own demand)
+the two ratios ours / sumo_rl and bare / ours. Also ``grid_v0`` (4 lights, its own demand), two
+RESCO maps from sumo-rl's package through ``tsc_v0`` (``resco_cologne1``, ``resco_ingolstadt1``:
+their own routes from the ``begin`` of their ``.sumocfg``, the network's yellow, 3600 s)
 and the aggregate throughput of 1, 2 and 4 concurrent worker processes each running ``ours``:
 the sum of their in-loop rates (steady state) and simulated seconds over the wall time incl.
 interpreter start and SUMO load (bounded by the machine's cores).
@@ -55,7 +57,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_SRL_DIR = os.path.expanduser("~/.cache/forl_ma/sumo_rl")
 KINDS = ("bare_static", "bare_random", "bare_replay", "ours", "ours_no_co2", "ours_lean", "sumo_rl", "sumo_rl_libsumo",
-         "bare_replay_sumo_rl", "grid_v0")
+         "bare_replay_sumo_rl", "grid_v0", "resco_cologne1", "resco_ingolstadt1")
 GRID_SECONDS = 900  # grid_v0 under random actions jams (slow SUMO): a shorter run suffices
 
 
@@ -142,14 +144,26 @@ def run_bare_replay(net: str, rou: str, seconds: int) -> float:
     return replay(libsumo, states)
 
 
+def resco_files(srl_dir: str, name: str) -> tuple[str, str, int]:
+    """(net, routes, begin [s]) of a RESCO map shipped in sumo-rl's package (``nets/RESCO``)."""
+    import xml.etree.ElementTree as ET
+
+    d = os.path.join(srl_dir, "sumo_rl", "nets", "RESCO", name)
+    begin = ET.parse(os.path.join(d, f"{name}.sumocfg")).getroot().find("time/begin").get("value")
+    return os.path.join(d, f"{name}.net.xml"), os.path.join(d, f"{name}.rou.xml"), int(float(begin))
+
+
 def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0", records: bool = True,
-             listener=None) -> float:
+             listener=None, begin: int = 0) -> float:
     import random
 
     sys.path.insert(0, ROOT)
     from forl_ma.envs import registry
 
-    if env_name == "tsc_v0":
+    if env_name == "tsc_v0" and begin:  # a RESCO map: its own timings (network yellow, no min green)
+        env = registry.make_parallel_env("tsc_v0", net_file=net, route_file=rou, episode_seconds=seconds,
+                                         begin_seconds=begin, co2=co2, vehicle_records=records)
+    elif env_name == "tsc_v0":
         env = registry.make_parallel_env("tsc_v0", net_file=net, route_file=rou, episode_seconds=seconds,
                                          yellow_time=2, min_green=5, time_to_teleport=-1, co2=co2,
                                          vehicle_records=records)
@@ -256,6 +270,9 @@ def worker_main(argv: list[str]) -> None:
         v = run_bare_replay_sumo_rl(net, rou, seconds, srl)
     elif kind in ("grid_v0", "intersection_v0", "arterial_v0"):
         v = run_ours("", "", min(seconds, GRID_SECONDS), "all", env_name=kind)
+    elif kind.startswith("resco_"):
+        r_net, r_rou, begin = resco_files(srl, kind[len("resco_"):])
+        v = run_ours(r_net, r_rou, seconds, "all", begin=begin)
     else:
         raise SystemExit(f"unknown kind {kind}")
     print(json.dumps({"sim_s_per_wall_s": v}))
