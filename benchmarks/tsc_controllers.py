@@ -2,7 +2,8 @@
 
 Evaluates fixed-time, SUMO-actuated, max-pressure and greedy longest-queue control, plus any
 run folders given with ``--runs``, over the same evaluation episodes (seeds ``--seed``, +1, …,
-full 3600 s episodes of the paper's demand), and prints mean waiting time per vehicle [s],
+``--episode-seconds`` (default the paper's full 3600 s) of the paper's demand, trained runs
+included whatever episode length they trained on), and prints mean waiting time per vehicle [s],
 total CO2 [kg], stops per vehicle and throughput (mean ± std over episodes).
 
     python benchmarks/tsc_controllers.py --episodes 5 --runs results/tsc_ppo/ppo_s0
@@ -57,16 +58,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=100)
     p.add_argument("--runs", nargs="*", default=[], help="run folders of trained agents to add")
     p.add_argument("--controllers", nargs="*", default=list(CONTROLLERS))
+    p.add_argument("--episode-seconds", type=int, default=3600,
+                   help="episode length [s] for every row, trained runs included (whatever they trained on)")
     p.add_argument("--out", default="results/tsc_controllers")
     a = p.parse_args(argv)
     rows = []
     for kind in a.controllers:
         t0 = time.time()
-        rows.append(controller_row(kind, a.env, {}, a.episodes, a.seed))
+        rows.append(controller_row(kind, a.env, {"episode_seconds": a.episode_seconds}, a.episodes, a.seed))
         print(f"{kind:<14} done in {time.time() - t0:.0f} s", flush=True)
     for run in a.runs:
         config, model = load_run(run)
-        result = evaluate_policy(model, EnvFactory.from_config(config), episodes=a.episodes, seed=a.seed)
+        if config.env_kwargs.get("episode_seconds", a.episode_seconds) != a.episode_seconds:
+            print(f"{Path(run).name}: trained on {config.env_kwargs['episode_seconds']} s episodes, "
+                  f"evaluated on {a.episode_seconds} s like the controllers", flush=True)
+        factory = EnvFactory.from_config(config, episode_seconds=a.episode_seconds)  # the controllers' episodes
+        result = evaluate_policy(model, factory, episodes=a.episodes, seed=a.seed)
         row = summarise(Path(run).name, result)
         row["IF"] = result.get("IF")
         rows.append(row)
