@@ -187,8 +187,9 @@ def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0
 
 
 def run_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str, use_libsumo: bool, record=None) -> float:
-    """sumo-rl's env with random actions; ``record(libsumo)`` (libsumo only) is called after
-    every SUMO step it makes (to record its light states)."""
+    """sumo-rl's env with random actions; ``record(api)`` (libsumo only; ``api`` is sumo-rl's
+    ``env.sumo``) is called after every SUMO step it makes, untimed runs only (to record its
+    light states)."""
     if use_libsumo:
         os.environ["LIBSUMO_AS_TRACI"] = "1"
     if "SUMO_HOME" not in os.environ:  # sumo-rl insists on it; the eclipse-sumo wheel knows it
