@@ -1,5 +1,7 @@
 """Trip records read through libsumo (``forl_ma.envs.tsc.trips``) equal SUMO's tripinfo file."""
 
+import math
+
 import pytest
 
 from forl_ma.envs import intersection_v0
@@ -30,12 +32,16 @@ def test_records_equal_sumo_tripinfo_output(tmp_path):
 
 
 def test_no_trip_records_when_disabled():
-    env = intersection_v0.parallel_env(episode_seconds=30, vehicle_records=False)
+    """``vehicle_records=False``: no records, metrics from the lane counters, stops unknown (NaN)."""
+    env = intersection_v0.parallel_env(episode_seconds=120, vehicle_records=False)
     env.reset(seed=0)
     while env.agents:
         _, _, _, _, infos = env.step({a: 0 for a in env.agents})
+    info = infos[env.possible_agents[0]]
+    em = info["episode_metrics"]
     assert env.vehicle_records == []
-    assert infos[env.possible_agents[0]]["episode_metrics"]["vehicles"] >= 0
+    assert em["vehicles"] == info["metrics"]["departed"] > 0
+    assert math.isnan(em["stops_per_vehicle"])
     env.close()
 
 
