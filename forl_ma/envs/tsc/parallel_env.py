@@ -354,7 +354,7 @@ class TSCParallelEnv(ParallelEnv):
                 sig.bind(conn, now, external=prog, program_id=pid)
             self._sampler.bind(conn, self.sim.fast)
             if self._trips is not None:
-                self._trips.bind(conn)
+                self._trips.bind(self.sim.fast)
             for fn in self._reset_listeners:
                 fn(self)
             self.agents = list(self.possible_agents)

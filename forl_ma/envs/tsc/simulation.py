@@ -98,7 +98,9 @@ class FastAPI:
                 "simulation_step", "lane_getLastStepVehicleIDs", "vehicle_getLanePosition",
                 "vehicle_getAcceleration", "lane_getLastStepVehicleNumber",
                 "lane_getLastStepHaltingNumber", "lane_getCO2Emission", "edge_getCO2Emission",
-                "simulation_getTime", "simulation_getParameter")):
+                "simulation_getTime", "simulation_getParameter", "simulation_getArrivedIDList",
+                "vehicle_getIDList", "vehicle_getTypeID", "vehicle_getDeparture", "vehicle_getParameter",
+                "vehicle_getTimeLoss", "vehicle_getDistance")):
             self.lane_halting = raw.lane_getLastStepHaltingNumber
             self.lane_co2 = raw.lane_getCO2Emission
             self.edge_co2 = raw.edge_getCO2Emission
@@ -109,6 +111,11 @@ class FastAPI:
             self.lane_vehicle_number = raw.lane_getLastStepVehicleNumber
             self.vehicle_lane_position = raw.vehicle_getLanePosition
             self.vehicle_acceleration = raw.vehicle_getAcceleration
+            # trip records (forl_ma.envs.tsc.trips)
+            self.arrived_ids, self.vehicle_ids = raw.simulation_getArrivedIDList, raw.vehicle_getIDList
+            self.vehicle_type, self.vehicle_departure = raw.vehicle_getTypeID, raw.vehicle_getDeparture
+            self.vehicle_param, self.vehicle_time_loss = raw.vehicle_getParameter, raw.vehicle_getTimeLoss
+            self.vehicle_distance = raw.vehicle_getDistance
         else:
             self.step = conn.simulationStep
             self.lane_halting = conn.lane.getLastStepHaltingNumber
@@ -120,6 +127,10 @@ class FastAPI:
             self.lane_vehicle_number = conn.lane.getLastStepVehicleNumber
             self.vehicle_lane_position = conn.vehicle.getLanePosition
             self.vehicle_acceleration = conn.vehicle.getAcceleration
+            v = conn.vehicle
+            self.arrived_ids, self.vehicle_ids = conn.simulation.getArrivedIDList, v.getIDList
+            self.vehicle_type, self.vehicle_departure = v.getTypeID, v.getDeparture
+            self.vehicle_param, self.vehicle_time_loss, self.vehicle_distance = v.getParameter, v.getTimeLoss, v.getDistance
 
 
 class Simulation:

@@ -33,39 +33,24 @@ class TripRecorder:
 
     def __init__(self) -> None:
         self.records: list[VehicleRecord] = []
-        self._conn = None
         self._last: tuple[str, ...] = ()
+        self.fast = None
 
-    def bind(self, conn) -> None:
-        """Attach to a freshly started simulation; forget the previous episode's records."""
-        self._conn = conn
+    def bind(self, fast) -> None:
+        """Attach to a freshly started simulation (its
+        :class:`~forl_ma.envs.tsc.simulation.FastAPI`); forget the previous episode's records."""
+        self.fast = fast
         self.records, self._last = [], ()
-        try:
-            import libsumo
-
-            raw = libsumo._libsumo if conn is libsumo else None
-        except ImportError:  # pragma: no cover
-            raw = None
-        if raw is not None:
-            self._arrived = raw.simulation_getArrivedIDList
-            self._running = raw.vehicle_getIDList
-            self._type, self._depart = raw.vehicle_getTypeID, raw.vehicle_getDeparture
-            self._param, self._loss, self._dist = raw.vehicle_getParameter, raw.vehicle_getTimeLoss, raw.vehicle_getDistance
-        else:
-            v = conn.vehicle
-            self._arrived, self._running = conn.simulation.getArrivedIDList, v.getIDList
-            self._type, self._depart = v.getTypeID, v.getDeparture
-            self._param, self._loss, self._dist = v.getParameter, v.getTimeLoss, v.getDistance
 
     def _read(self, vid: str, arrival: float, end: float) -> VehicleRecord:
-        depart = self._depart(vid)
-        param = self._param
+        f = self.fast
+        depart = f.vehicle_departure(vid)
         return VehicleRecord(
-            vehicle_id=vid, vtype=self._type(vid), depart=depart, arrival=arrival,
+            vehicle_id=vid, vtype=f.vehicle_type(vid), depart=depart, arrival=arrival,
             duration=end - depart,
-            waiting_time=float(param(vid, "device.tripinfo.waitingTime")),
-            stops=int(param(vid, "device.tripinfo.waitingCount")),
-            time_loss=self._loss(vid), co2_mg=None, route_length=self._dist(vid),
+            waiting_time=float(f.vehicle_param(vid, "device.tripinfo.waitingTime")),
+            stops=int(f.vehicle_param(vid, "device.tripinfo.waitingCount")),
+            time_loss=f.vehicle_time_loss(vid), co2_mg=None, route_length=f.vehicle_distance(vid),
         )
 
     def sample(self, now: float) -> None:
@@ -73,7 +58,7 @@ class TripRecorder:
 
         SUMO (and its tripinfo output) dates an arrival at the start of that second.
         """
-        arrived = self._last = self._arrived()
+        arrived = self._last = self.fast.arrived_ids()
         if arrived:
             t = now - 1.0
             self.records.extend(self._read(v, t, t) for v in arrived)
@@ -81,5 +66,5 @@ class TripRecorder:
     def finish(self, now: float) -> list[VehicleRecord]:
         """Add the vehicles still driving at ``now`` [s] (unfinished trips); returns all records."""
         last = set(self._last)  # kept one second after arrival: never count them as driving
-        self.records.extend(self._read(v, -1.0, now) for v in self._running() if v not in last)
+        self.records.extend(self._read(v, -1.0, now) for v in self.fast.vehicle_ids() if v not in last)
         return self.records
