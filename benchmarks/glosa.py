@@ -34,9 +34,9 @@ only). GLOSA: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s
 Training uses the team's trainer (``TrainConfig`` / ``train``; 2 worker processes, one SUMO
 each); episodes are shortened to ``--episode-seconds`` (default 1200 s of the paper's demand
 profile) and rewards scaled by 0.01. Trained runs are cached under ``--out``/runs and
-reused when present. Fine-tuning is ``forl_ma.agents.training.finetune`` (what ``forl-ma
+reused when present. Fine-tuning is ``forl_ma.runs.training.finetune`` (what ``forl-ma
 finetune RUN --env-kwargs '{"glosa": {...}}'`` runs). The rows themselves are
-:mod:`forl_ma.glosa.experiment` (shared with ``forl-ma demo``).
+:mod:`forl_ma.experiments.glosa_table` (shared with ``forl-ma demo``).
 
 Full run, as measured for the issue note (2 training seeds × 8 trainings of 50k / 20k steps
 = 560k steps, 16 rows × 4 evaluation episodes of 1200 s): 70 min on the 2-core machine while
@@ -65,7 +65,7 @@ from pathlib import Path
 
 import numpy as np
 
-from forl_ma.glosa.experiment import (FORL_WEIGHTS, GLOSA_DEFAULTS, HORIZON, LABELS, TRAIN_ALGO_KWARGS, evaluate_row,
+from forl_ma.experiments.glosa_table import (FORL_WEIGHTS, GLOSA_DEFAULTS, HORIZON, LABELS, TRAIN_ALGO_KWARGS, evaluate_row,
                                      format_table, plot_rows, row_spec, summarise)
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
@@ -84,7 +84,7 @@ def algo_kwargs(a) -> dict:
 
 
 def base_config(name: str, seed: int, a):
-    from forl_ma.agents.training import TrainConfig
+    from forl_ma.runs.training import TrainConfig
 
     forl = name != "ppo"
     return TrainConfig(env="intersection_v0", env_kwargs=train_kwargs(a), method="rc+lc" if forl else "ppo",
@@ -93,7 +93,7 @@ def base_config(name: str, seed: int, a):
 
 
 def get_base(name: str, seed: int, a, log):
-    from forl_ma.agents.training import load_run, train
+    from forl_ma.runs.training import load_run, train
 
     run_dir = Path(a.out) / "runs" / f"{name}_s{seed}"
     if not (run_dir / "model.zip").exists():
@@ -106,7 +106,7 @@ def get_base(name: str, seed: int, a, log):
 def get_finetuned(name: str, seed: int, a, glosa: dict, log):
     """The base run fine-tuned ``--ft-timesteps`` under GLOSA, as ``forl-ma finetune RUN
     --env-kwargs '{"glosa": {...}}'`` runs it."""
-    from forl_ma.agents.training import finetune, load_run
+    from forl_ma.runs.training import finetune, load_run
 
     ft_dir = Path(a.out) / "runs" / f"{name}_glosa_ft_s{seed}"
     if (ft_dir / "model.zip").exists():

@@ -34,8 +34,8 @@ import sys
 import time
 from pathlib import Path
 
-from forl_ma.agents.evaluation import evaluate_policy
-from forl_ma.agents.training import EnvFactory, TrainConfig, finetune, load_run, train
+from forl_ma.runs.evaluation import evaluate_policy
+from forl_ma.runs.training import EnvFactory, TrainConfig, finetune, load_run, train
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 #: (name, method, kappa, lam): the paper sweeps κ for RC and λ for LC; RC+LC combines them.

@@ -22,7 +22,7 @@ import time
 
 import torch as th
 
-from forl_ma.agents.training import TrainConfig, build_model, build_vec_env
+from forl_ma.runs.training import TrainConfig, build_model, build_vec_env
 from forl_ma.utils import write_json_atomic
 
 

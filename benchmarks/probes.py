@@ -96,7 +96,7 @@ def discover_runs(root: Path = FRONTIER) -> dict[str, Path]:
 
 
 def train_missing(runs: dict[str, Path], steps: int, root: Path) -> dict[str, Path]:
-    from forl_ma.agents.training import TrainConfig, train
+    from forl_ma.runs.training import TrainConfig, train
 
     for name, method in (("ppo", "ppo"), ("forl", "rc")):
         if name in runs:

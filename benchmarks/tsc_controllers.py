@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from forl_ma.agents.evaluation import evaluate_policy
-from forl_ma.agents.training import EnvFactory, load_run
+from forl_ma.runs.evaluation import evaluate_policy
+from forl_ma.runs.training import EnvFactory, load_run
 from forl_ma.envs import make_parallel_env
 from forl_ma.envs.tsc.controllers import ActuatedController, make_controllers
 from forl_ma.utils import write_csv_atomic, write_json_atomic

@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo.utils.env import ParallelEnv
 
-from forl_ma.agents import FoRLWrapper
+from forl_ma.forl import FoRLWrapper
 
 
 class ToyEnv(ParallelEnv):

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from forl_ma.agents.forl_ppo import ENTROPY_HEADS
-from forl_ma.agents.training import ALGOS, METHODS, TrainConfig
+from forl_ma.runs.training import ALGOS, METHODS, TrainConfig
 from forl_ma.utils.cli_args import json_object
 
 
@@ -58,7 +58,7 @@ def _add_finetune(sub) -> None:
 
 
 def cmd_finetune(a) -> int:
-    from forl_ma.agents.training import finetune
+    from forl_ma.runs.training import finetune
 
     run_dir = finetune(a.run, a.out, a.timesteps, a.env_kwargs)
     print(f"fine-tuned run saved in {run_dir}")
@@ -66,7 +66,7 @@ def cmd_finetune(a) -> int:
 
 
 def cmd_train(a) -> int:
-    from forl_ma.agents.training import train
+    from forl_ma.runs.training import train
 
     cfg = TrainConfig(
         env=a.env, env_kwargs=a.env_kwargs, method=a.method, algo=a.algo, horizon=a.horizon, kappa=a.kappa,
@@ -79,8 +79,8 @@ def cmd_train(a) -> int:
 
 
 def cmd_evaluate(a) -> int:
-    from forl_ma.agents.evaluation import evaluate_policy
-    from forl_ma.agents.training import EnvFactory, load_run
+    from forl_ma.runs.evaluation import evaluate_policy
+    from forl_ma.runs.training import EnvFactory, load_run
     from forl_ma.utils import write_json_atomic
 
     config, model = load_run(a.run)
@@ -104,7 +104,7 @@ def format_evaluation(result: dict) -> str:
 
 
 def cmd_demo(a) -> int:
-    from forl_ma.demo import run_demo
+    from forl_ma.experiments.demo import run_demo
 
     return run_demo(a)
 

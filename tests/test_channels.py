@@ -7,16 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from forl_ma.channels import (
-    Channel,
-    ConfidenceFilter,
-    Forecast,
-    HorizonCap,
-    Latency,
-    Loss,
-    Perfect,
-    UnknownParticipantError,
-)
+from forl_ma.channels import Channel, ConfidenceFilter, Forecast, HorizonCap, Latency, Loss, Perfect, UnknownParticipantError
 
 
 def fc(time=30.0, actions=(2, 0, 1), sender="tls0", step=3.0, probs=None):

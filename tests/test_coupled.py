@@ -9,8 +9,8 @@ import pytest
 from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils import parallel_to_aec
 
-from forl_ma.agents import FoRLWrapper
-from forl_ma.agents.coupled import ForecastSharingWrapper, upstream_neighbours
+from forl_ma.forl import FoRLWrapper
+from forl_ma.coupling.forecast_sharing import ForecastSharingWrapper, upstream_neighbours
 from forl_ma.channels import Channel, Forecast, Latency
 from tests.toy_envs import ToyEnv
 
@@ -195,7 +195,7 @@ def test_coupled_forl_signals_train_on_arterial():
     import pickle
 
     from forl_ma.agents.forl_ppo import FoRLPPO
-    from forl_ma.agents.coupled import CoupledEnvFactory
+    from forl_ma.coupling.forecast_sharing import CoupledEnvFactory
     from forl_ma.agents.vec_env import ParallelVecEnv
 
     factory = CoupledEnvFactory("arterial_v0", {"episode_seconds": 60, "reward_scale": 0.01},

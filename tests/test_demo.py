@@ -8,8 +8,8 @@ import json
 import pytest
 
 from forl_ma.cli import main as cli_main
-from forl_ma.demo import CHECKPOINTS, ROWS
-from forl_ma.glosa.experiment import row_spec
+from forl_ma.experiments.demo import CHECKPOINTS, ROWS
+from forl_ma.experiments.glosa_table import row_spec
 
 DEMO_ROWS = list(ROWS)
 

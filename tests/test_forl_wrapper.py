@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from forl_ma.agents import FoRLWrapper, ForecastLedger, rc_reward
+from forl_ma.forl import FoRLWrapper, ForecastLedger, rc_reward
 from tests.toy_envs import ToyEnv
 
 

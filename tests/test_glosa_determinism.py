@@ -11,7 +11,7 @@ import sys
 
 SCRIPT = r"""
 import json, numpy as np
-from forl_ma.agents import FoRLWrapper
+from forl_ma.forl import FoRLWrapper
 from forl_ma.envs import intersection_v0
 from forl_ma.glosa import attach_glosa
 env = intersection_v0.parallel_env(seed=3, episode_seconds=240)

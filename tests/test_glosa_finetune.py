@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import torch as th
 
-from forl_ma.agents.training import TrainConfig, load_run, save_model_atomic, train
+from forl_ma.runs.training import TrainConfig, load_run, save_model_atomic, train
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.glosa import GlosaEnvFactory
 

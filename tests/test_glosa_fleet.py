@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from forl_ma.agents import FoRLWrapper
-from forl_ma.channels import state_green
+from forl_ma.forl import FoRLWrapper
+from forl_ma.glosa.spat import state_green
 from forl_ma.envs import intersection_v0
 from forl_ma.envs.tsc.controllers import FixedTimeController
 from forl_ma.glosa import GlosaConfig, attach_glosa

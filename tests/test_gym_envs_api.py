@@ -6,7 +6,7 @@ import pytest
 from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils import parallel_to_aec
 
-from forl_ma.agents import FoRLWrapper
+from forl_ma.forl import FoRLWrapper
 from forl_ma.envs import highway_v0, lunarlander_v0
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")

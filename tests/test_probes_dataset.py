@@ -111,8 +111,8 @@ def _forl_cycle_policy(L, wrong_last=False, n=4):
 
 
 def test_record_forl_agent_announcements_feedback_and_if():
-    from forl_ma.agents import FoRLWrapper
-    from forl_ma.agents.spaces import PrimitiveAction, encode_feedback
+    from forl_ma.forl import FoRLWrapper
+    from forl_ma.forl.layout import PrimitiveAction, encode_feedback
 
     L = 3
     env = FoRLWrapper(ClockEnv(T=12), horizon=L, kappa=0.1)

@@ -15,7 +15,7 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    from forl_ma.agents.training import TrainConfig, train
+    from forl_ma.runs.training import TrainConfig, train
 
     root = tmp_path_factory.mktemp("runs")
     small = dict(n_steps=128, batch_size=64, n_epochs=1)
@@ -83,7 +83,7 @@ def test_probe_cli_bad_inputs(tmp_path, capsys):
 
 
 def test_sb3_policy_outputs_match_predict(runs):
-    from forl_ma.agents.training import EnvFactory, load_run
+    from forl_ma.runs.training import EnvFactory, load_run
     from forl_ma.probes.policies import SB3Policy
 
     for name in ("ppo", "forl"):

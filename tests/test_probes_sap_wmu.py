@@ -123,7 +123,7 @@ def test_wmu_skips_policies_that_are_not_functions_of_the_observation():
 
 
 def test_wmu_for_forl_policy_builds_feedback_from_imagined_forecasts():
-    from forl_ma.agents import FoRLWrapper
+    from forl_ma.forl import FoRLWrapper
 
     L = 3
     env = FoRLWrapper(ClockEnv(T=30), horizon=L)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from forl_ma.channels import SignalProgram, forecast_segments
+from forl_ma.glosa.spat import SignalProgram, forecast_segments
 from forl_ma.envs.tsc.traffic_signal import Link, ProgramPhase, TrafficSignal
 
 GREENS = ("GGgrrrrr", "rrrGGgrr", "GrrrrrGG", "rrGrrrGr")  # links shared between phases, 'g' too

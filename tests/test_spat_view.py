@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from forl_ma.channels import Channel, Forecast, Latency, SignalProgram, SignalView
+from forl_ma.channels import Channel, Forecast, Latency
+from forl_ma.glosa.spat import SignalProgram
+from forl_ma.glosa.signal_view import SignalView
 from forl_ma.glosa import advisory
 
 P1 = SignalProgram(("GGrr", "rrGG"), yellow=2.0, all_red=0.0, step_length=3.0)

@@ -5,7 +5,7 @@ import pytest
 
 ss = pytest.importorskip("supersuit")
 
-from forl_ma.agents import FoRLWrapper
+from forl_ma.forl import FoRLWrapper
 from forl_ma.agents.forl_ppo import FoRLPPO
 from forl_ma.envs import lunarlander_v0
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import torch as th
 
-from forl_ma.agents.evaluation import evaluate_policy
+from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
-from forl_ma.agents.training import EnvFactory, TrainConfig, build_vec_env, load_run, train
+from forl_ma.runs.training import EnvFactory, TrainConfig, build_vec_env, load_run, train
 from forl_ma.cli import main as cli_main
 
 TINY = dict(n_envs=2, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=2))
@@ -177,8 +177,8 @@ def test_cli_finetune_continues_from_a_run(tmp_path):
 
 
 def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path):
-    from forl_ma.agents import FoRLWrapper
-    from forl_ma.agents.evaluation import announced_probabilities, predict_with_probabilities
+    from forl_ma.forl import FoRLWrapper
+    from forl_ma.runs.evaluation import announced_probabilities, predict_with_probabilities
     from forl_ma.envs import make_parallel_env
 
     cfg = TrainConfig(method="rc", horizon=3, timesteps=128, n_envs=1, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=1))
@@ -226,7 +226,7 @@ def test_evaluate_policy_runs_scripted_controllers_with_their_infos():
 
 
 def test_finetune_overrides_forl_weights_but_not_spaces(tmp_path):
-    from forl_ma.agents.training import finetune
+    from forl_ma.runs.training import finetune
 
     base = train(TrainConfig(method="rc+lc", horizon=2, kappa=0.05, lam=0.5, timesteps=128, **TINY), tmp_path / "b",
                  print_every_s=None)

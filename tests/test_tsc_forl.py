@@ -5,7 +5,7 @@ from pettingzoo.test import parallel_api_test
 
 from forl_ma.envs import intersection_v0
 
-forl_wrapper = pytest.importorskip("forl_ma.agents.forl_wrapper")
+forl_wrapper = pytest.importorskip("forl_ma.forl.wrapper")
 
 
 def test_forl_wrapper_on_intersection():
@@ -23,7 +23,7 @@ def test_forl_wrapper_on_intersection():
 
 @pytest.mark.slow
 def test_short_forl_training_run(tmp_path):
-    training = pytest.importorskip("forl_ma.agents.training")
+    training = pytest.importorskip("forl_ma.runs.training")
     cfg = training.TrainConfig(env="intersection_v0", env_kwargs={"episode_seconds": 90}, method="rc+lc",
                                horizon=3, timesteps=128, n_envs=2, subprocess=True, net_arch=[32, 32],
                                algo_kwargs={"n_steps": 32, "batch_size": 32, "n_epochs": 1})

@@ -5,7 +5,7 @@ import functools
 import numpy as np
 import pytest
 
-from forl_ma.agents import FoRLWrapper
+from forl_ma.forl import FoRLWrapper
 from forl_ma.agents.vec_env import ParallelVecEnv, WorkerError
 from forl_ma.envs import make_parallel_env
 from tests.toy_envs import ToyEnv

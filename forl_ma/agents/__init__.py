@@ -1,7 +1,2 @@
-"""FoRL agents: the wrapper that adds forecasts, its bookkeeping, and the trainers."""
-
-from forl_ma.agents.forecast_ledger import ForecastLedger, mismatch, rc_reward
-from forl_ma.agents.coupled import CoupledEnvFactory, ForecastSharingWrapper
-from forl_ma.agents.forl_wrapper import FoRLWrapper
-
-__all__ = ["CoupledEnvFactory", "FoRLWrapper", "ForecastLedger", "ForecastSharingWrapper", "mismatch", "rc_reward"]
+"""Learners: SB3 trainers with FoRL's loss conditioning (eq. 9–10) and the vec env that turns
+PettingZoo envs into SB3 slots with parameter sharing."""

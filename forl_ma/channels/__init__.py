@@ -1,4 +1,4 @@
-"""Forecast channels: messages, delivery models and SPaT conversion (DESIGN.md "Data flow").
+"""Forecast channels: messages and delivery models. Generic: no SUMO, no signal semantics.
 
 Publishers (the FoRL wrapper, scripted signal controllers) ``publish`` :class:`Forecast`
 messages on a :class:`Channel`; receivers (the GLOSA fleet, coupled learners) ``subscribe`` and
@@ -12,11 +12,6 @@ Units and shapes:
 - delivery stages (:mod:`~forl_ma.channels.delivery`): :class:`Perfect`, :class:`Latency`
   [s], :class:`Loss` (probability, seeded), :class:`HorizonCap` [steps],
   :class:`ConfidenceFilter` (threshold τ on the per-step probability);
-- SPaT (:mod:`~forl_ma.channels.spat`): :class:`SpatTimeline.links` ``(n_links, T)`` int8 and
-  per-lane / per-link timelines ``(T,)`` int8, second 0 = the current second, 1 green /
-  0 red (yellow counts as red), T = the seconds the delivered information covers;
-  :class:`SignalView` keeps one receiver's newest forecast of one light and serves its
-  timelines per simulation second.
 """
 
 from forl_ma.channels.channel import Channel, UnknownParticipantError
@@ -29,18 +24,6 @@ from forl_ma.channels.delivery import (
     Perfect,
 )
 from forl_ma.channels.message import Forecast
-from forl_ma.channels.spat import (
-    SignalProgram,
-    SpatTimeline,
-    all_red_state,
-    forecast_segments,
-    forecast_timeline,
-    program_timeline,
-    state_green,
-    time_to_change,
-    transition_state,
-)
-from forl_ma.channels.view import SignalView
 
 __all__ = [
     "Forecast",
@@ -52,14 +35,4 @@ __all__ = [
     "Loss",
     "HorizonCap",
     "ConfidenceFilter",
-    "SignalProgram",
-    "SpatTimeline",
-    "state_green",
-    "transition_state",
-    "all_red_state",
-    "forecast_segments",
-    "forecast_timeline",
-    "program_timeline",
-    "time_to_change",
-    "SignalView",
 ]

@@ -15,7 +15,7 @@
 - :class:`TrajectoryRecorder`, :func:`plot_time_space` (:mod:`~forl_ma.glosa.trajectories`):
   Figure-5-style time-space plots.
 
-Timelines come from :mod:`forl_ma.channels.spat`.
+Timelines come from :mod:`forl_ma.glosa.spat`.
 """
 
 from forl_ma.glosa.advisory import STOPPED_SPEED, advisory, min_arrival_time

@@ -1,7 +1,7 @@
 """Model-based GLOSA speed advisory (paper appendix A.2.1, Algorithm 1; after Schlamp et al. 2023).
 
 A pure function of the vehicle state and the per-second green/red timeline of its lane /
-signal group (see :mod:`forl_ma.channels.spat`). Units: m, s, m/s, m/s².
+signal group (see :mod:`forl_ma.glosa.spat`). Units: m, s, m/s, m/s².
 """
 
 from __future__ import annotations

@@ -49,7 +49,7 @@ class GlosaEnvFactory:
                 raise
         if self.forl is None:
             return env
-        from forl_ma.agents import FoRLWrapper
+        from forl_ma.forl import FoRLWrapper
 
         forl = dict(self.forl)
         forl.setdefault("channel", getattr(env, "forecast_channel", None))

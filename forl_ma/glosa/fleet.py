@@ -33,7 +33,8 @@ from typing import Any, Mapping
 import numpy as np
 from traci import constants as tc
 
-from forl_ma.channels import SignalProgram, SignalView, SpatTimeline, state_green
+from forl_ma.glosa.spat import SignalProgram, SpatTimeline, state_green
+from forl_ma.glosa.signal_view import SignalView
 from forl_ma.glosa.advisory import advisory_unchecked
 from forl_ma.glosa.config import GlosaConfig
 from forl_ma.glosa.publishers import SumoProgramPlan

@@ -27,7 +27,8 @@ from typing import Iterable
 
 import numpy as np
 
-from forl_ma.channels import Channel, DeliveryStage, Forecast, SpatTimeline, program_timeline
+from forl_ma.channels import Channel, DeliveryStage, Forecast
+from forl_ma.glosa.spat import SpatTimeline, program_timeline
 
 __all__ = [
     "RecordingChannel",

@@ -3,7 +3,7 @@
 Accepted targets:
 
 * a run folder with ``config.json`` and ``model.zip`` (``forl-ma train``): loaded with
-  :func:`forl_ma.agents.training.load_run`; the env (with its FoRL wrapper, from the config's
+  :func:`forl_ma.runs.training.load_run`; the env (with its FoRL wrapper, from the config's
   ``horizon``/``kappa``/``beta``/``feedback``) is rebuilt with ``EnvFactory.from_config``; one
   parameter-shared :class:`~forl_ma.probes.policies.SB3Policy` serves every agent;
 * a model ``.zip`` saved by SB3 (``PPO``/``FoRLPPO``): needs ``env_name``; a MultiDiscrete
@@ -65,7 +65,7 @@ def load_target(
                                                       "env_kwargs": env_kwargs})
     path = Path(target)
     if path.is_dir():
-        from forl_ma.agents.training import EnvFactory, load_run
+        from forl_ma.runs.training import EnvFactory, load_run
 
         config, model = load_run(path)
         overrides = env_kwargs
@@ -93,7 +93,7 @@ def load_target(
         env = make_parallel_env(env_name, **env_kwargs)
         space = model.action_space
         if isinstance(space, spaces.MultiDiscrete) or forl:
-            from forl_ma.agents import FoRLWrapper
+            from forl_ma.forl import FoRLWrapper
 
             opts = dict(forl or {})
             if isinstance(space, spaces.MultiDiscrete):

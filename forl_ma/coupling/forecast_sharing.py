@@ -272,7 +272,7 @@ class CoupledEnvFactory:
         self.delivery = delivery
 
     def __call__(self) -> ParallelEnv:
-        from forl_ma.agents.forl_wrapper import FoRLWrapper
+        from forl_ma.forl.wrapper import FoRLWrapper
         from forl_ma.envs.registry import make_parallel_env
 
         env = make_parallel_env(self.name, **self.env_kwargs)

@@ -364,7 +364,7 @@ def forecast_timeline(
         previous_action: the green in force before ``forecast.time`` (e.g. ``actions[0]`` of
             the previous delivered forecast, or the env's ``info["green_phase"]``), a
             sequence of past decisions, or None if unknown (worst case); see
-            :func:`forecast_segments`. :class:`~forl_ma.channels.view.SignalView` tracks it.
+            :func:`forecast_segments`. :class:`~forl_ma.glosa.signal_view.SignalView` tracks it.
 
     Returns:
         :class:`SpatTimeline` with T = ``floor(forecast.end_time - now)`` seconds (0 for a stale

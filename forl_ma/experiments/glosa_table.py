@@ -59,7 +59,7 @@ def episode_env(row: str, glosa: dict, *, episode_seconds: float, kappa: float =
     """``(top env to step, raw TSCParallelEnv, GlosaSystem or None)`` for one row.
 
     ``kappa``/``beta`` only shape the FoRL wrapper's r_pred (reported, not used to act)."""
-    from forl_ma.agents import FoRLWrapper
+    from forl_ma.forl import FoRLWrapper
     from forl_ma.envs import intersection_v0
     from forl_ma.glosa.attach import attach_glosa
 
@@ -90,7 +90,7 @@ def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int,
         glosa: GLOSA config dict (see :class:`~forl_ma.glosa.GlosaConfig`).
         record: record the first episode's trajectories near the light (for the time-space plot).
     """
-    from forl_ma.agents.evaluation import predict_with_probabilities
+    from forl_ma.runs.evaluation import predict_with_probabilities
     from forl_ma.glosa.trajectories import TrajectoryRecorder
 
     base, glosa_on, _ = row_spec(row)

@@ -2,7 +2,7 @@
 
 For each chosen agent with horizon L (paper section 4):
 
-- the action space becomes (A_t, Â_{t+1}, …, Â_{t+L-1}) (eq. 4–6, :mod:`forl_ma.agents.spaces`);
+- the action space becomes (A_t, Â_{t+1}, …, Â_{t+L-1}) (eq. 4–6, :mod:`forl_ma.forl.layout`);
   only A_t reaches the wrapped env;
 - the observation is S_t ⊕ the previous step's L-1 forecasts (eq. 7), unless ``feedback=False``
   (the FoRL_-FAO ablation of Table 3), in which case the env's observation passes unchanged;
@@ -27,8 +27,8 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
-from forl_ma.agents.forecast_ledger import ForecastLedger
-from forl_ma.agents.spaces import (
+from forl_ma.forl.ledger import ForecastLedger
+from forl_ma.forl.layout import (
     PrimitiveAction,
     augment_action_space,
     augment_observation_space,

@@ -27,7 +27,7 @@ from pathlib import Path
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 #: shipped checkpoints (made by ``COMMANDS.sh`` in the same folder)
-CHECKPOINTS = Path(__file__).resolve().parent / "checkpoints" / "intersection_v0"
+CHECKPOINTS = Path(__file__).resolve().parents[1] / "checkpoints" / "intersection_v0"
 #: the settings of the shipped checkpoints (and of ``benchmarks/glosa.py``'s seed-0 runs)
 DEMO_TIMESTEPS = 50_000
 DEMO_FT_TIMESTEPS = 20_000
@@ -41,8 +41,8 @@ PLOT_WINDOW = (300.0, 600.0)
 def train_checkpoints(out: Path, timesteps: int, ft_timesteps: int) -> Path:
     """Train ``ppo`` and ``forl5`` and fine-tune ``forl5`` under GLOSA into ``out``; the same
     calls as ``COMMANDS.sh``'s ``forl-ma train`` / ``forl-ma finetune``."""
-    from forl_ma.agents.training import TrainConfig, finetune, train
-    from forl_ma.glosa.experiment import FORL_WEIGHTS, GLOSA_DEFAULTS, TRAIN_ALGO_KWARGS
+    from forl_ma.runs.training import TrainConfig, finetune, train
+    from forl_ma.experiments.glosa_table import FORL_WEIGHTS, GLOSA_DEFAULTS, TRAIN_ALGO_KWARGS
 
     env_kwargs = dict(episode_seconds=EPISODE_SECONDS, reward_scale=0.01)
     configs = {
@@ -64,8 +64,8 @@ def train_checkpoints(out: Path, timesteps: int, ft_timesteps: int) -> Path:
 
 
 def run_demo(args) -> int:
-    from forl_ma.agents.training import load_run
-    from forl_ma.glosa.experiment import GLOSA_DEFAULTS, LABELS, evaluate_row, format_table, plot_rows, summarise
+    from forl_ma.runs.training import load_run
+    from forl_ma.experiments.glosa_table import GLOSA_DEFAULTS, LABELS, evaluate_row, format_table, plot_rows, summarise
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -2,7 +2,7 @@
 
 A run folder holds ``config.json`` (the exact :class:`TrainConfig`), ``run.json`` (status,
 timesteps, steps/s, command), ``metrics.csv``/``metrics.json`` (one row per rollout, see
-:class:`~forl_ma.agents.callbacks.ForecastMetricsCallback`), ``tb/`` (TensorBoard) and
+:class:`~forl_ma.runs.callbacks.ForecastMetricsCallback`), ``tb/`` (TensorBoard) and
 ``model.zip``. Every file is written to a temporary name and renamed, so an interrupted run (Ctrl-C or
 SIGTERM) leaves complete files only: ``run.json`` then says ``"status": "interrupted"`` and
 ``model.zip`` holds the policy as it was when interrupted.
@@ -33,9 +33,9 @@ from typing import Any
 import torch as th
 from pettingzoo import ParallelEnv
 
-from forl_ma.agents.callbacks import ForecastMetricsCallback
+from forl_ma.runs.callbacks import ForecastMetricsCallback
 from forl_ma.agents.forl_ppo import ENTROPY_HEADS, FoRLA2C, FoRLPPO
-from forl_ma.agents.forl_wrapper import FoRLWrapper
+from forl_ma.forl.wrapper import FoRLWrapper
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.envs.registry import make_parallel_env
 from forl_ma.utils import write_json_atomic

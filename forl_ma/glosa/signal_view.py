@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from forl_ma.channels.message import Forecast
-from forl_ma.channels.spat import SignalProgram, SpatTimeline, forecast_timeline
+from forl_ma.glosa.spat import SignalProgram, SpatTimeline, forecast_timeline
 
 __all__ = ["SignalView"]
 
@@ -23,7 +23,7 @@ class SignalView:
     """Receiver-side view of one RL-controlled (or scripted, forecast-publishing) light.
 
     Args:
-        program: the light's :class:`~forl_ma.channels.spat.SignalProgram`.
+        program: the light's :class:`~forl_ma.glosa.spat.SignalProgram`.
 
     Usage, each simulation second::
 
@@ -61,7 +61,7 @@ class SignalView:
         ``info["green_phase"]``, or the state the vehicle sees), else the decisions the recent
         messages announced for the preceding steps (executed actions where they were
         delivered, forecasts where one was lost), else unknown (None: the worst case of
-        :func:`~forl_ma.channels.spat.forecast_segments`).
+        :func:`~forl_ma.glosa.spat.forecast_segments`).
         """
         if message is None or message is self.message:
             return False
