@@ -489,3 +489,15 @@ class TestCustomStage:
             ch.subscribe("r")
             with pytest.raises(err, match=match):
                 ch.publish(fc())
+
+
+def test_require_finite_names_the_nested_field():
+    from forl_ma.utils.validation import require_finite
+
+    assert require_finite("cfg", {"a": [1, 2.5], "b": {"c": True}}) == {"a": [1, 2.5], "b": {"c": True}}
+    with pytest.raises(ValueError, match=r"env_kwargs\.glosa\.v_min must be finite"):
+        require_finite("env_kwargs", {"glosa": {"v_min": float("nan")}})
+    with pytest.raises(ValueError, match=r"x\[1\] must be finite"):
+        require_finite("x", [0.0, float("inf")])
+    with pytest.raises(ValueError, match="arr must be finite"):
+        require_finite("arr", np.array([1.0, np.nan]))

@@ -214,3 +214,23 @@ def test_env_action_mask_constrains_only_the_executed_slot():
     np.testing.assert_array_equal(mask[1], [1, 1, 1])
     sample = env.action_space("d").sample(mask=mask)
     assert sample[0] != 1
+
+
+def test_announcement_carries_probabilities_into_the_published_message_only():
+    from forl_ma.forl import Announcement
+
+    published = []
+
+    class Recorder:
+        def publish(self, message):
+            published.append(message)
+
+    env = FoRLWrapper(ToyEnv(length=5, agents=("d",)), horizon=3, channel=Recorder())
+    env.reset()
+    env.step({"d": Announcement(np.array([1, 2, 0]), np.array([0.9, 0.6, 0.3]))})
+    env.step({"d": np.array([1, 1, 1])})
+    np.testing.assert_allclose(published[0].probabilities, [0.9, 0.6, 0.3])
+    np.testing.assert_array_equal(published[0].actions, [1, 2, 0])
+    assert published[1].probabilities is None
+    with pytest.raises(ValueError, match=r"in \[0, 1\]"):
+        env.step({"d": Announcement(np.array([1, 1, 1]), np.array([0.5, 1.5, 0.1]))})

@@ -2,6 +2,7 @@
 IF(h)) and the PettingZoo wrapper that makes chosen agents announce their next L actions."""
 
 from forl_ma.forl.ledger import ForecastLedger, mismatch, rc_reward
-from forl_ma.forl.wrapper import FoRLWrapper
+from forl_ma.forl.spec import ForecastSpec, LossConditioningSpec
+from forl_ma.forl.wrapper import Announcement, FoRLWrapper
 
-__all__ = ["FoRLWrapper", "ForecastLedger", "mismatch", "rc_reward"]
+__all__ = ["Announcement", "FoRLWrapper", "ForecastSpec", "LossConditioningSpec", "ForecastLedger", "mismatch", "rc_reward"]

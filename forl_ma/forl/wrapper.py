@@ -20,7 +20,7 @@ Agents not chosen pass through untouched. The wrapper never knows what simulator
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -34,6 +34,22 @@ from forl_ma.forl.layout import (
     augment_observation_space,
     encode_feedback,
 )
+
+
+class Announcement(NamedTuple):
+    """An augmented action together with the policy's probability of each announced element.
+
+    Pass it as an agent's action to :meth:`FoRLWrapper.step` when receivers filter by
+    confidence: the probabilities travel with the action into the published
+    :class:`~forl_ma.channels.Forecast`.
+
+    Attributes:
+        actions: the augmented action Ã_t (eq. 4), as the agent's action space holds it.
+        probabilities: shape (L,), in [0, 1], or None.
+    """
+
+    actions: Any
+    probabilities: Any = None
 
 
 class _AgentState:
@@ -174,7 +190,12 @@ class FoRLWrapper(BaseParallelWrapper):
                 continue
             if agent not in actions:
                 raise KeyError(f"missing action for FoRL agent {agent!r}")
-            executed, forecasts, full = self._split_action(agent, st, actions[agent])
+            action = actions[agent]
+            if isinstance(action, Announcement):
+                if action.probabilities is not None:
+                    self.set_forecast_probabilities(agent, action.probabilities)
+                action = action.actions
+            executed, forecasts, full = self._split_action(agent, st, action)
             env_actions[agent] = executed
             announced.append((agent, st, executed, forecasts, full))
             if self.channel is not None:
