@@ -36,7 +36,7 @@ from pathlib import Path
 
 from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.runs.training import EnvFactory, TrainConfig, finetune, load_run, train
-from forl_ma.utils import write_csv_atomic, write_json_atomic
+from forl_ma.utils import write_csv_atomic, write_figure_atomic, write_json_atomic
 
 #: (name, method, kappa, lam): the paper sweeps κ for RC and λ for LC; RC+LC combines them.
 #: A fifth element, when present, holds further ``TrainConfig`` fields (``_ent0``: the entropy
@@ -173,9 +173,7 @@ def plot(rows: list[dict], path: Path) -> None:
     ax.set_title("LunarLander: return vs internal forecast accuracy")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120)
-    tmp.replace(path)
+    write_figure_atomic(fig, path, dpi=120)
 
 
 if __name__ == "__main__":

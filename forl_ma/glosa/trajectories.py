@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from forl_ma.utils.io import write_figure_atomic
+
 __all__ = ["TrajectoryRecorder", "plot_time_space", "approach_links"]
 
 
@@ -68,11 +70,9 @@ def plot_time_space(recorders: dict[str, TrajectoryRecorder], path: str, link_in
     of ``signal_link`` (default: ``link_index`` or its first entry) drawn at distance 0
     (green / red, yellow as orange).
 
-    Writes ``path`` (PNG; written to a temporary name and renamed) and returns it.
+    Writes ``path`` (PNG, atomically: :func:`forl_ma.utils.io.write_figure_atomic`) and returns it.
     """
-    import os
-
-    import matplotlib
+    import matplotlib  # optional heavy dependency: only plotting needs it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -107,8 +107,8 @@ def plot_time_space(recorders: dict[str, TrajectoryRecorder], path: str, link_in
         fig.colorbar(sc, ax=list(axes[0]), label="speed [m/s]")
     if title:
         fig.suptitle(title)
-    tmp = f"{path}.tmp.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        write_figure_atomic(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
     return path

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
+
+from forl_ma.utils.io import atomic_writer, to_json_text
 
 __all__ = ["ActionSpec", "AgentTrajectories", "ProbeDataset", "save_dataset", "load_dataset", "history_index"]
 
@@ -138,22 +139,6 @@ class ProbeDataset:
         return self.splits[split][agent]
 
 
-def _atomic_write_bytes(path: Path, writer) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            writer(fh)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual file mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def save_dataset(ds: ProbeDataset, folder: str | os.PathLike) -> Path:
     """Write ``ds`` into ``folder`` (created): one compressed npz per split and manifest.json.
     Each file is written to a temp file and moved into place with ``os.replace``; the manifest
@@ -177,21 +162,11 @@ def save_dataset(ds: ProbeDataset, folder: str | os.PathLike) -> Path:
             for k, v in arrs.items():
                 payload[f"a{i}__{k}"] = v
             info[a] = {"steps": len(per_agent[a]), "episodes": per_agent[a].n_episodes, "fields": sorted(arrs)}
-        _atomic_write_bytes(folder / f"{split}.npz", lambda fh: np.savez_compressed(fh, **payload))
+        atomic_writer(folder / f"{split}.npz", lambda fh: np.savez_compressed(fh, **payload))
         manifest["splits"][split] = info
-    text = json.dumps(manifest, indent=2, default=_json_default).encode()
-    _atomic_write_bytes(folder / "manifest.json", lambda fh: fh.write(text))
+    text = to_json_text(manifest).encode()
+    atomic_writer(folder / "manifest.json", lambda fh: fh.write(text))
     return folder
-
-
-def _json_default(o):
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
 
 
 def load_dataset(folder: str | os.PathLike) -> ProbeDataset:

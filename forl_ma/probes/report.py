@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import os
 import time
@@ -23,13 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from forl_ma.probes.dataset import ProbeDataset, _atomic_write_bytes
+from forl_ma.probes.dataset import ProbeDataset
 from forl_ma.probes.lipschitz import lipschitz_proxy
 from forl_ma.probes.metrics import bits_per_action, internal_forecast, valid_starts, variable_length_forecast
 from forl_ma.probes.policies import ProbePolicy
 from forl_ma.probes.sap import SAP
 from forl_ma.probes.transformer import TransformerConfig
 from forl_ma.probes.wmu import WMU, wmu_supported
+from forl_ma.utils.io import write_json_atomic, write_text_atomic
 
 __all__ = ["ProbeConfig", "probe_agent", "probe_dataset", "format_table", "write_report", "report_rows_flat"]
 
@@ -220,28 +220,12 @@ def report_rows_flat(report: dict) -> list[dict]:
     return flat
 
 
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating, float)):
-        f = float(o)
-        return None if math.isnan(f) else f
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    return o
-
-
 def write_report(report: dict, path: str | os.PathLike) -> tuple[Path, Path]:
     """Write ``path`` (.json) and the same stem .csv atomically; returns both paths."""
     path = Path(path)
     if path.suffix != ".json":
         path = path / "probe_report.json"
-    text = json.dumps(_jsonable(report), indent=2).encode()
-    _atomic_write_bytes(path, lambda fh: fh.write(text))
+    write_json_atomic(path, report, nan_as_null=True)
     flat = report_rows_flat(report)
     buf = io.StringIO()
     if flat:
@@ -249,6 +233,5 @@ def write_report(report: dict, path: str | os.PathLike) -> tuple[Path, Path]:
         w.writeheader()
         w.writerows(flat)
     csv_path = path.with_suffix(".csv")
-    data = buf.getvalue().encode()
-    _atomic_write_bytes(csv_path, lambda fh: fh.write(data))
+    write_text_atomic(csv_path, buf.getvalue())
     return path, csv_path
