@@ -15,36 +15,9 @@ import statistics
 import time
 
 import numpy as np
-from gymnasium import spaces
-from pettingzoo.utils.env import ParallelEnv
 
 from forl_ma.forl import FoRLWrapper
-
-
-class ToyEnv(ParallelEnv):
-    """One agent, constant observation and reward, never ends."""
-
-    metadata = {"name": "toy_v0"}
-    possible_agents = ["agent_0"]
-
-    def __init__(self):
-        self.render_mode = None
-        self._obs_space = spaces.Box(-1.0, 1.0, (8,), np.float32)
-        self._act_space = spaces.Discrete(4)
-        self._obs = np.zeros(8, np.float32)
-
-    def observation_space(self, agent):
-        return self._obs_space
-
-    def action_space(self, agent):
-        return self._act_space
-
-    def reset(self, seed=None, options=None):
-        self.agents = list(self.possible_agents)
-        return {"agent_0": self._obs}, {"agent_0": {}}
-
-    def step(self, actions):
-        return {"agent_0": self._obs}, {"agent_0": 0.1}, {"agent_0": False}, {"agent_0": False}, {"agent_0": {}}
+from forl_ma.testing.toy_envs import ConstantEnv
 
 
 def time_steps(env, actions: np.ndarray, forl: bool) -> float:
@@ -64,8 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     actions = np.random.default_rng(0).integers(0, 4, size=(a.steps, 5))
     bare, wrapped = [], []
     for _ in range(a.rounds):
-        bare.append(time_steps(ToyEnv(), actions, forl=False))
-        wrapped.append(time_steps(FoRLWrapper(ToyEnv(), horizon=5, kappa=0.05), actions, forl=True))
+        bare.append(time_steps(ConstantEnv(), actions, forl=False))
+        wrapped.append(time_steps(FoRLWrapper(ConstantEnv(), horizon=5, kappa=0.05), actions, forl=True))
     b, w = statistics.median(bare), statistics.median(wrapped)
     print(f"toy env {b:.1f} µs/step   FoRL-wrapped (L=5) {w:.1f} µs/step   wrapper adds {w - b:.1f} µs per agent-step")
     return 0

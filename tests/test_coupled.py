@@ -12,7 +12,7 @@ from pettingzoo.utils import parallel_to_aec
 from forl_ma.forl import FoRLWrapper
 from forl_ma.coupling.forecast_sharing import ForecastSharingWrapper, upstream_neighbours
 from forl_ma.channels import Channel, Forecast, Latency
-from tests.toy_envs import ToyEnv
+from forl_ma.testing.toy_envs import ToyEnv
 
 
 def toy(length=6):

@@ -8,7 +8,7 @@ import pytest
 from gymnasium import spaces
 
 from forl_ma.forl import FoRLWrapper, ForecastLedger, rc_reward
-from tests.toy_envs import ToyEnv
+from forl_ma.testing.toy_envs import ToyEnv
 
 
 def test_augmented_spaces():

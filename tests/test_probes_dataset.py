@@ -1,15 +1,12 @@
 """Recording (plain and FoRL agents), dataset save/load, history windows, bad inputs."""
 
-import os
-import sys
-
-sys.path.insert(0, os.path.dirname(__file__))  # the shared fakes live beside the tests
 
 import json
 
 import numpy as np
 import pytest
-from test_probes_fakes import CYCLE, ClockEnv, cycle_from_obs, cycle_policy, iid_policy
+from forl_ma.testing.scripted_policies import CYCLE, cycle_from_obs, cycle_policy, iid_policy
+from forl_ma.testing.toy_envs import ClockEnv
 
 from forl_ma.probes import internal_forecast
 from forl_ma.probes.dataset import AgentTrajectories, history_index, load_dataset, save_dataset

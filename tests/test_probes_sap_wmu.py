@@ -3,10 +3,6 @@
 These use a small Transformer (the paper's architecture with fewer/narrower layers) so the
 suite stays fast on two CPU cores; the end-to-end test runs the paper configuration."""
 
-import os
-import sys
-
-sys.path.insert(0, os.path.dirname(__file__))  # the shared fakes live beside the tests
 
 import math
 
@@ -14,7 +10,8 @@ import numpy as np
 import pytest
 import torch
 from test_probes_dataset import _forl_cycle_policy
-from test_probes_fakes import ClockEnv, cycle_policy, iid_policy
+from forl_ma.testing.scripted_policies import cycle_policy, iid_policy
+from forl_ma.testing.toy_envs import ClockEnv
 
 from forl_ma.probes.dataset import ActionSpec, AgentTrajectories
 from forl_ma.probes.recording import record_dataset

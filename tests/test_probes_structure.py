@@ -1,16 +1,12 @@
 """Lipschitz proxy Q on policies with known constants; nearest-neighbour state-visitation test."""
 
-import os
-import sys
-
-sys.path.insert(0, os.path.dirname(__file__))  # the shared fakes live beside the tests
 
 import math
 
 import numpy as np
 import pytest
 import torch
-from test_probes_fakes import iid_policy, linear_gaussian_policy, linear_softmax_policy
+from forl_ma.testing.scripted_policies import iid_policy, linear_gaussian_policy, linear_softmax_policy
 
 from forl_ma.probes.dataset import ActionSpec, AgentTrajectories
 from forl_ma.probes.lipschitz import lipschitz_proxy

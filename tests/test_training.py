@@ -206,7 +206,7 @@ def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path
 
 
 def test_evaluate_policy_runs_scripted_controllers_with_their_infos():
-    from tests.toy_envs import ToyEnv
+    from forl_ma.testing.toy_envs import ToyEnv
 
     seen = []
 

@@ -8,7 +8,7 @@ import pytest
 from forl_ma.forl import FoRLWrapper
 from forl_ma.agents.vec_env import ParallelVecEnv, WorkerError
 from forl_ma.envs import make_parallel_env
-from tests.toy_envs import ToyEnv
+from forl_ma.testing.toy_envs import ToyEnv
 
 
 def _toy_disc(length=3):
