@@ -14,7 +14,7 @@ Units and shapes:
   :class:`ConfidenceFilter` (threshold τ on the per-step probability);
 """
 
-from forl_ma.channels.channel import Channel, UnknownParticipantError
+from forl_ma.channels.channel import Channel, OutOfWindowError, UnknownParticipantError
 from forl_ma.channels.delivery import (
     ConfidenceFilter,
     DeliveryStage,
@@ -28,6 +28,7 @@ from forl_ma.channels.message import Forecast
 __all__ = [
     "Forecast",
     "Channel",
+    "OutOfWindowError",
     "UnknownParticipantError",
     "DeliveryStage",
     "Perfect",

@@ -1,5 +1,5 @@
 """The message channel shared by publishers (FoRL wrapper, scripted controllers) and receivers
-(GLOSA fleet, coupled learners). See DESIGN.md "Data flow".
+(GLOSA fleet, coupled learners); docs/architecture.md shows where it sits in one env step.
 
 Time is simulation time [s]. A copy of a message is decided (lost or not, shortened or not,
 arrival time) once per (message, receiver) when it is published, by the channel's delivery
@@ -12,6 +12,13 @@ Time must not go backwards: queries of one receiver use non-decreasing ``now``, 
 never earlier than the ``time`` of a message already published (a message stamped ``t`` can
 only be published once the simulation has reached ``t``). Both are checked; this is what lets
 the channel discard superseded copies at publish time.
+
+Because a published time moves every receiver's clock, the channel has a time window: a
+message stamped more than ``max_lead_s`` seconds after the channel's time (the latest message
+time or receiver query since :meth:`Channel.reset`, and at least reset's ``start_time``) is
+outside it. It is rejected at publish with :class:`OutOfWindowError` (or, with
+``out_of_window="drop"``, dropped and counted in :attr:`Channel.dropped`), and nothing else
+changes, so one message stamped ``1e300`` cannot make every receiver fail until the next reset.
 """
 
 from __future__ import annotations
@@ -23,7 +30,11 @@ from typing import Iterable
 from forl_ma.channels.delivery import DeliveryStage, as_stages
 from forl_ma.channels.message import Forecast
 
-__all__ = ["Channel", "UnknownParticipantError"]
+__all__ = ["Channel", "OutOfWindowError", "UnknownParticipantError"]
+
+#: default ``max_lead_s``: one day of simulation time [s]
+DEFAULT_MAX_LEAD_S = 86400.0
+OUT_OF_WINDOW = ("raise", "drop")
 
 # Tolerance [s] for comparing simulation times (float rounding of sums like 30.1 + 0.2).
 _EPS = 1e-9
@@ -31,6 +42,10 @@ _EPS = 1e-9
 
 class UnknownParticipantError(LookupError):
     """A sender or receiver id the channel does not know (or a receiver not subscribed to a sender)."""
+
+
+class OutOfWindowError(ValueError):
+    """A published message stamped too far after the channel's time (see ``max_lead_s``)."""
 
 
 class _Inbox:
@@ -63,6 +78,13 @@ class Channel:
         senders: optional ids of the senders allowed on this channel. When given, publishing
             from or subscribing to any other id raises :class:`UnknownParticipantError` (more
             can be declared with :meth:`add_sender`). When None, any sender may publish.
+        max_lead_s: how far [s] a message's time may lie after the channel's time (> 0;
+            ``math.inf`` for no window). Default one day.
+        out_of_window: ``"raise"`` (:class:`OutOfWindowError` at publish) or ``"drop"`` (the
+            message is dropped and counted in :attr:`dropped`).
+
+    Raises:
+        ValueError: for a non-positive or NaN ``max_lead_s`` or an unknown ``out_of_window``.
 
     Example::
 
@@ -78,7 +100,20 @@ class Channel:
         delivery: DeliveryStage | Iterable[DeliveryStage] | None = None,
         *,
         senders: Iterable[str] | None = None,
+        max_lead_s: float = DEFAULT_MAX_LEAD_S,
+        out_of_window: str = "raise",
     ):
+        max_lead_s = float(max_lead_s)
+        if not max_lead_s > 0:
+            raise ValueError(f"max_lead_s must be > 0 seconds (math.inf for no window), got {max_lead_s!r}")
+        if out_of_window not in OUT_OF_WINDOW:
+            raise ValueError(f"out_of_window must be one of {OUT_OF_WINDOW}, got {out_of_window!r}")
+        self.max_lead_s = max_lead_s
+        self.out_of_window = out_of_window
+        #: messages dropped since the last reset because they lay outside the time window
+        self.dropped = 0
+        self._start = 0.0  # reset's start_time [s]
+        self._queried = -math.inf  # latest ``now`` any receiver asked with since the last reset
         self.stages: tuple[DeliveryStage, ...] = as_stages(delivery)
         self._senders: set[str] | None = None if senders is None else set()
         for s in senders or ():
@@ -148,13 +183,28 @@ class Channel:
     def publish(self, message: Forecast) -> int:
         """Send ``message`` to every receiver subscribed to its sender.
 
-        Returns the number of copies put in flight (after losses). Raises ``TypeError`` for
-        anything that is not a :class:`Forecast` and :class:`UnknownParticipantError` for an
-        undeclared sender.
+        Returns:
+            the number of copies put in flight (after losses); 0 for a message dropped as
+            outside the time window (``out_of_window="drop"``).
+        Raises:
+            TypeError: for anything that is not a :class:`Forecast`.
+            UnknownParticipantError: for an undeclared sender.
+            OutOfWindowError: for a message stamped more than ``max_lead_s`` after the
+                channel's time (``out_of_window="raise"``); the channel is unchanged.
         """
         if not isinstance(message, Forecast):
             raise TypeError(f"Channel.publish expects a Forecast, got {type(message).__name__}")
         self._check_sender(message.sender)
+        now = max(self._start, self._clock, self._queried)
+        if message.time > now + self.max_lead_s + _EPS:
+            if self.out_of_window == "drop":
+                self.dropped += 1
+                return 0
+            raise OutOfWindowError(
+                f"Forecast from {message.sender!r} at time {message.time!r} s lies more than "
+                f"max_lead_s={self.max_lead_s:g} s after the channel's time {now:g} s; "
+                "stamp messages with the simulation time of the decision"
+            )
         if message.time > self._clock:
             self._clock = message.time
         queued = 0
@@ -206,6 +256,7 @@ class Channel:
                 "a message can only be published once the simulation has reached its time"
             )
         inbox.last_now = max(inbox.last_now, now)
+        self._queried = max(self._queried, now)
         inbox.advance(now)
         return inbox
 
@@ -234,17 +285,32 @@ class Channel:
         """Number of copies on their way to ``receiver`` (for monitoring memory use)."""
         return len(self._inbox(receiver).in_flight)
 
-    def reset(self, seed: int | None = None, *, clear_subscriptions: bool = False) -> None:
+    def reset(self, seed: int | None = None, *, clear_subscriptions: bool = False, start_time: float = 0.0) -> None:
         """Start a new episode: drop every message (delivered or in flight) and restart the
         clock. Stage i is reset with ``seed + i`` (distinct streams per stage) or None; a
         :class:`~forl_ma.channels.delivery.Loss` re-seeds only when a seed is given.
-        Subscriptions are kept unless ``clear_subscriptions``."""
+        Subscriptions are kept unless ``clear_subscriptions``.
+
+        Args:
+            seed: base seed of the delivery stages, or None.
+            clear_subscriptions: forget every receiver too.
+            start_time: the episode's first simulation time [s] (e.g. SUMO's ``--begin``):
+                the time window starts there (see ``max_lead_s``).
+        Raises:
+            ValueError: for a non-finite ``start_time``.
+        """
+        start_time = float(start_time)
+        if not math.isfinite(start_time):
+            raise ValueError(f"start_time must be a finite simulation time [s], got {start_time!r}")
         if clear_subscriptions:
             self._inboxes.clear()
         for receiver, inbox in list(self._inboxes.items()):
             self._inboxes[receiver] = _Inbox(inbox.senders)
         self._clock = -math.inf
         self._seq = 0
+        self._start = start_time
+        self._queried = -math.inf
+        self.dropped = 0
         for i, stage in enumerate(self.stages):
             stage.reset(None if seed is None else seed + i)
 

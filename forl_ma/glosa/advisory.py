@@ -32,27 +32,48 @@ def min_arrival_time(speed: float, distance: float, v_max: float, a_max: float) 
     """Earliest arrival time τ_min [s] at the stop line ``distance`` [m] ahead, accelerating from
     ``speed`` [m/s] at ``a_max`` [m/s²] up to ``v_max`` [m/s] and cruising at ``v_max`` after.
 
-    With t_a = (v_max - v) / a_max and s_a = v·t_a + a_max·t_a²/2:
+    With t_a = (v_max − v) / a_max and s_a = v·t_a + a_max·t_a²/2 = (v_max² − v²) / (2·a_max):
     τ_min = (√(v² + 2·a_max·d) − v) / a_max if s_a ≥ d (still accelerating at the line), else
     t_a + (d − s_a) / v_max. A vehicle already at or above ``v_max`` gets τ_min = d / v_max.
+
+    Where these textbook forms lose precision (cancellation in √(…) − v, overflow of
+    a_max·t_a² for tiny a_max) the same quantities are evaluated in a stable form: s_a as
+    (v_max − v)(v_max + v)/(2·a_max) and τ_min as 2·d / (√(v² + 2·a_max·d) + v) with the
+    root as a hypot. Ordinary inputs keep the textbook forms, so published results stay
+    bit-identical; any finite valid input (a_max from 1e-300 to 1e300) gives a finite τ_min.
     """
     v, d, vm, a = speed, distance, v_max, a_max
     if v >= vm:
         return d / vm
     t_a = (vm - v) / a
     s_a = v * t_a + 0.5 * a * t_a * t_a
+    if not math.isfinite(s_a):
+        s_a = (vm - v) / (2.0 * a) * (vm + v)
     if s_a >= d:
-        return (math.sqrt(v * v + 2.0 * a * d) - v) / a
+        root = math.sqrt(v * v + 2.0 * a * d)
+        if math.isfinite(root) and root - v > 1e-6 * root:
+            return (root - v) / a
+        root = math.hypot(v, math.sqrt(2.0 * a) * math.sqrt(d))
+        return 2.0 * d / (root + v) if root + v > 0 else 0.0
     return t_a + (d - s_a) / vm
 
 
 def _cruise_speed_for(speed: float, distance: float, tau: float, a_max: float) -> float:
     """Cruise speed v̂ ≥ v such that accelerating at ``a_max`` from v to v̂ and then cruising
     covers ``distance`` in exactly ``tau`` s: the smaller root of
-    d = v̂·τ − (v̂ − v)²/(2·a_max), i.e. v̂ = v + a·τ − √(a²τ² − 2a(d − vτ))."""
+    d = v̂·τ − (v̂ − v)²/(2·a_max), i.e. v̂ = v + a·τ − √(a²τ² − 2a(d − vτ)).
+
+    When a·τ − √(…) cancels (large a: a = 1e30 gave −1.1e15 m/s) or a² overflows, the same
+    root is evaluated as v̂ = v + 2(d − vτ) / (τ + √(τ² − 2(d − vτ)/a)); ordinary inputs keep
+    the textbook form, so published results stay bit-identical."""
     v, d, a = speed, distance, a_max
     disc = a * a * tau * tau - 2.0 * a * (d - v * tau)
-    return v + a * tau - math.sqrt(max(disc, 0.0))
+    if math.isfinite(disc):
+        root = math.sqrt(max(disc, 0.0))
+        if a * tau - root > 1e-6 * a * tau:  # at most ~6 of 16 digits lost
+            return v + a * tau - root
+    gap = d - v * tau  # metres beyond what constant speed covers in τ; > 0 for an earlier green
+    return v + 2.0 * gap / (tau + math.sqrt(max(tau * tau - 2.0 * gap / a, 0.0)))
 
 
 def advisory(
@@ -137,16 +158,19 @@ def advisory_unchecked(speed: float, distance: float, timeline: list, *, v_min: 
     v, d, tl = speed, distance, timeline
     T = len(tl)
 
-    # 1. activation
+    # 1. activation (d / v may overflow to inf for huge d: nothing is known that far ahead)
     if v < STOPPED_SPEED:
         return v_max
-    t_arr = math.floor(d / v)
-    if t_arr < 0 or t_arr > horizon or t_arr >= T:
+    q = d / v
+    if not q < T:
+        return v_max
+    t_arr = math.floor(q)
+    if t_arr < 0 or t_arr > horizon:
         return v_max
 
     # 2. fastest feasible earlier green
     tau_min = min_arrival_time(v, d, v_max, a_max)
-    j_lo = max(0, math.floor(tau_min))
+    j_lo = max(0, math.floor(tau_min)) if tau_min < t_arr else t_arr
     if j_lo < t_arr:
         try:
             j = tl.index(1, j_lo, t_arr)
