@@ -12,8 +12,20 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[test]"
 	touch $(STAMP)
 
-.PHONY: install demo test
+.PHONY: install demo test lint typecheck check
 install: $(STAMP)
+
+# ruff: lint rules and formatting (config in pyproject.toml [tool.ruff]); check only, no fixes
+lint: $(STAMP)
+	$(VENV)/bin/ruff check forl_ma tests benchmarks scripts
+	$(VENV)/bin/ruff format --check forl_ma tests benchmarks scripts
+
+# mypy on the public API (the files listed in pyproject.toml [tool.mypy])
+typecheck: $(STAMP)
+	$(VENV)/bin/mypy
+
+# what CI runs: lint, type check, then the tests
+check: lint typecheck test
 
 demo: $(STAMP)
 	$(VENV)/bin/forl-ma demo

@@ -38,8 +38,11 @@ def test_toy_env_passes_every_check_including_masks_and_passthrough():
 
 
 THIRD_PARTY = [
-    pytest.param("pettingzoo.sisl.pursuit_v6", {"max_cycles": 8, "n_pursuers": 3, "n_evaders": 4, "x_size": 8,
-                                                 "y_size": 8}, id="pursuit_v6"),
+    pytest.param(
+        "pettingzoo.sisl.pursuit_v6",
+        {"max_cycles": 8, "n_pursuers": 3, "n_evaders": 4, "x_size": 8, "y_size": 8},
+        id="pursuit_v6",
+    ),
     pytest.param("pettingzoo.sisl.multiwalker_v10", {"max_cycles": 8}, id="multiwalker_v10"),
     pytest.param("mpe2.simple_spread_v4", {"max_cycles": 8}, id="mpe2_simple_spread_v4"),
 ]
@@ -160,15 +163,18 @@ class MaskOnEverySlot(FoRLWrapper):
         return tuple(mask for _ in range(self.horizon))
 
 
-@pytest.mark.parametrize("wrapper, invariant", [
-    (StaleFeedback, FEEDBACK_STEP),
-    (FeedbackAtReset, FEEDBACK_RESET),
-    (NoDecay, RPRED),
-    (ExecutesLast, EXECUTED),
-    (WrongObservationBounds, SPACES),
-    (TouchesOthers, PASSTHROUGH),
-    (MaskOnEverySlot, MASKS),
-])
+@pytest.mark.parametrize(
+    "wrapper, invariant",
+    [
+        (StaleFeedback, FEEDBACK_STEP),
+        (FeedbackAtReset, FEEDBACK_RESET),
+        (NoDecay, RPRED),
+        (ExecutesLast, EXECUTED),
+        (WrongObservationBounds, SPACES),
+        (TouchesOthers, PASSTHROUGH),
+        (MaskOnEverySlot, MASKS),
+    ],
+)
 def test_broken_wrapper_fails_naming_its_invariant(wrapper, invariant):
     report = check_env(toy, wrapper=wrapper, cycles=12, seed_test="off")
     assert invariant in failed(report), report.format_table()

@@ -73,5 +73,6 @@ def test_huge_acceleration_gives_the_cruise_speed_of_the_green(a_max):
 
 def test_huge_distance_or_tiny_limits_give_no_restriction_or_a_finite_answer():
     assert advisory(0.2, 1e308, [0, 1], v_min=0, v_max=14, a_max=2, horizon=math.inf) == 14
-    assert math.isfinite(advisory(10, 100, [0] * 9 + [1] * 10, v_min=1e-300, v_max=1e-299, a_max=1e-300,
-                                  horizon=math.inf))
+    assert math.isfinite(
+        advisory(10, 100, [0] * 9 + [1] * 10, v_min=1e-300, v_max=1e-299, a_max=1e-300, horizon=math.inf)
+    )

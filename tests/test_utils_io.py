@@ -15,16 +15,26 @@ from forl_ma.utils import io as fio
 
 
 def test_json_with_numpy_values_round_trips(tmp_path):
-    path = fio.write_json_atomic(tmp_path / "sub" / "a.json", {
-        "i": np.int64(3), "f": np.float32(1.5), "arr": np.arange(3), "p": Path("x/y"), "s": {2, 1},
-    })
+    path = fio.write_json_atomic(
+        tmp_path / "sub" / "a.json",
+        {
+            "i": np.int64(3),
+            "f": np.float32(1.5),
+            "arr": np.arange(3),
+            "p": Path("x/y"),
+            "s": {2, 1},
+        },
+    )
     assert json.loads(path.read_text()) == {"i": 3, "f": 1.5, "arr": [0, 1, 2], "p": "x/y", "s": [1, 2]}
     assert os.listdir(tmp_path / "sub") == ["a.json"]
 
 
 def test_nan_as_null_writes_strict_json(tmp_path):
-    path = fio.write_json_atomic(tmp_path / "r.json", {"a": float("nan"), "b": [np.float64("nan"), 1.0],
-                                                       "c": {np.int64(2): np.array([np.nan])}}, nan_as_null=True)
+    path = fio.write_json_atomic(
+        tmp_path / "r.json",
+        {"a": float("nan"), "b": [np.float64("nan"), 1.0], "c": {np.int64(2): np.array([np.nan])}},
+        nan_as_null=True,
+    )
     assert json.loads(path.read_text()) == {"a": None, "b": [None, 1.0], "c": {"2": [None]}}
     assert "NaN" not in path.read_text()
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from typing import Iterable
+from collections.abc import Iterable
 
 from forl_ma.channels.delivery import DeliveryStage, as_stages
 from forl_ma.channels.message import Forecast
@@ -143,9 +143,7 @@ class Channel:
 
     def _check_sender(self, sender: str) -> None:
         if self._senders is not None and sender not in self._senders:
-            raise UnknownParticipantError(
-                f"unknown sender {sender!r}; declared senders: {sorted(self._senders)}"
-            )
+            raise UnknownParticipantError(f"unknown sender {sender!r}; declared senders: {sorted(self._senders)}")
 
     def subscribe(self, receiver: str, senders: Iterable[str] | None = None) -> None:
         """Register ``receiver`` for messages from ``senders`` (None: from every sender).

@@ -24,7 +24,7 @@ returns a Forecast from the same sender and never an arrival before ``message.ti
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -160,7 +160,7 @@ def as_stages(delivery: DeliveryStage | Iterable[DeliveryStage] | None) -> tuple
         return ()
     if isinstance(delivery, DeliveryStage):
         return (delivery,)
-    stages: Sequence = tuple(delivery)
+    stages = tuple(delivery)
     for stage in stages:
         if not isinstance(stage, DeliveryStage):
             raise TypeError(f"delivery stages must be DeliveryStage instances, got {stage!r}")

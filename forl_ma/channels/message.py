@@ -64,8 +64,7 @@ class Forecast:
             step = float(self.step_length)
         except (TypeError, ValueError) as exc:
             raise TypeError(
-                f"Forecast.time and Forecast.step_length must be numbers, got "
-                f"{self.time!r} and {self.step_length!r}"
+                f"Forecast.time and Forecast.step_length must be numbers, got {self.time!r} and {self.step_length!r}"
             ) from exc
         if not math.isfinite(time):
             raise ValueError(f"Forecast.time must be finite, got {self.time!r}")
@@ -75,9 +74,7 @@ class Forecast:
         object.__setattr__(self, "step_length", step)
         object.__setattr__(self, "actions", _readonly(self._check_actions(self.actions)))
         if self.probabilities is not None:
-            object.__setattr__(
-                self, "probabilities", _readonly(self._check_probabilities(self.probabilities))
-            )
+            object.__setattr__(self, "probabilities", _readonly(self._check_probabilities(self.probabilities)))
 
     @staticmethod
     def _check_actions(actions) -> np.ndarray:
@@ -170,7 +167,7 @@ class Forecast:
             return None
         return int(self.actions[k]) if self.discrete else self.actions[k]
 
-    def truncated(self, steps: int) -> "Forecast":
+    def truncated(self, steps: int) -> Forecast:
         """This forecast keeping only its first ``steps`` announced steps (1 ≤ steps).
 
         Returns ``self`` when nothing would be removed."""
@@ -192,7 +189,9 @@ class Forecast:
             return False
         if (self.probabilities is None) != (other.probabilities is None):
             return False
-        return self.probabilities is None or np.array_equal(self.probabilities, other.probabilities)
+        if self.probabilities is None or other.probabilities is None:
+            return True
+        return bool(np.array_equal(self.probabilities, other.probabilities))
 
     def __hash__(self) -> int:
         return hash((self.sender, self.time, self.step_length, self.actions.tobytes()))

@@ -142,15 +142,13 @@ def advisory(
     if tl.ndim != 1:
         raise ValueError(f"advisory: timeline must be 1-D (one state per second), got shape {tl.shape}")
     if tl.size and (tl.dtype.kind not in "biuf" or not np.all((tl == 0) | (tl == 1))):
-        raise ValueError(
-            f"advisory: timeline values must be 0 (red/yellow) or 1 (green), got {np.unique(tl).tolist()}"
-        )
-    return advisory_unchecked(v, d, tl.astype(np.int8).tolist(), v_min=v_min, v_max=v_max, a_max=a_max,
-                              horizon=horizon)
+        raise ValueError(f"advisory: timeline values must be 0 (red/yellow) or 1 (green), got {np.unique(tl).tolist()}")
+    return advisory_unchecked(v, d, tl.astype(np.int8).tolist(), v_min=v_min, v_max=v_max, a_max=a_max, horizon=horizon)
 
 
-def advisory_unchecked(speed: float, distance: float, timeline: list, *, v_min: float, v_max: float,
-                       a_max: float, horizon: float) -> float:
+def advisory_unchecked(
+    speed: float, distance: float, timeline: list, *, v_min: float, v_max: float, a_max: float, horizon: float
+) -> float:
     """:func:`advisory` without input validation, for the fleet's hot loop (one call per
     equipped vehicle and second): ``timeline`` must be a list (or tuple) of 0/1 ints and the
     numbers already valid (``speed, distance >= 0``, ``0 <= v_min <= v_max``, ``v_max,

@@ -134,7 +134,9 @@ def resolve_env_spec(spec: str, env_kwargs: dict | None = None) -> EnvFactory:
         module = importlib.import_module(module_name)
     except ImportError as exc:
         known = ", ".join(sorted(ENV_MODULES))
-        raise ValueError(f"env spec {spec!r} is neither a registered env ({known}) nor an importable module: {exc}") from None
+        raise ValueError(
+            f"env spec {spec!r} is neither a registered env ({known}) nor an importable module: {exc}"
+        ) from None
     name = attr or ("parallel_env" if hasattr(module, "parallel_env") else "env")
     if not callable(getattr(module, name, None)):
         raise ValueError(f"env spec {spec!r}: module {module_name} has no callable {name!r}")
@@ -246,14 +248,15 @@ def check_env(
     for label, wrap in (("raw", None), ("forl", _Wrapped(factory or _same(instance), wrapper, options))):
         make_variant = make if wrap is None else _maker(wrap if factory else None, None if factory else wrap())
         if wrap is not None:
-            res = _run("forl: wrap the env", lambda: _close(wrap()) if factory else wrap())
+            res = _run("forl: wrap the env", _build_wrapped, wrap, factory is not None)
             report.append(res)
             if res.status == "fail":
                 return report
-        report.append(_run(f"{label}: parallel_api_test", lambda: _with(make_variant, _parallel_api, cycles)))
-        report.append(_run(f"{label}: AEC api_test", lambda: _with(make_variant, _aec_api, cycles)))
-        report.append(_seed_check(f"{label}: seed test", factory and (wrap or factory), make_variant, seed_test,
-                                  cycles, seed))
+        report.append(_run(f"{label}: parallel_api_test", _with, make_variant, _parallel_api, cycles))
+        report.append(_run(f"{label}: AEC api_test", _with, make_variant, _aec_api, cycles))
+        report.append(
+            _seed_check(f"{label}: seed test", factory and (wrap or factory), make_variant, seed_test, cycles, seed)
+        )
 
     rows = _invariant_rollout(make, wrapper, chosen, horizon, float(kappa), float(beta), cycles, seed)
     if agents is None and len(possible) >= 2:
@@ -273,8 +276,8 @@ def _aec_api(env: ParallelEnv, cycles: int) -> None:
     api_test(parallel_to_aec(env), num_cycles=cycles)
 
 
-def _same(instance: ParallelEnv | None) -> EnvFactory:
-    return lambda: instance  # type: ignore[return-value]
+def _same(instance: Any) -> EnvFactory:
+    return lambda: instance
 
 
 def _maker(factory: EnvFactory | None, instance: ParallelEnv | None) -> Callable[[], contextlib.AbstractContextManager]:
@@ -283,7 +286,7 @@ def _maker(factory: EnvFactory | None, instance: ParallelEnv | None) -> Callable
     @contextlib.contextmanager
     def make() -> Iterator[ParallelEnv]:
         if factory is None:
-            yield instance  # type: ignore[misc]
+            yield instance
             return
         env = factory()
         try:
@@ -304,12 +307,18 @@ def _close(env: Any) -> None:
         env.close()
 
 
-def _run(name: str, fn: Callable[[], Any]) -> CheckResult:
-    """Run ``fn`` quietly (PettingZoo's tests print and warn); a raised error is the reason."""
+def _build_wrapped(wrap: _Wrapped, fresh: bool) -> None:
+    env = wrap()
+    if fresh:  # built from a factory: ours to close
+        _close(env)
+
+
+def _run(name: str, fn: Callable[..., Any], *args: Any) -> CheckResult:
+    """Run ``fn(*args)`` quietly (PettingZoo's tests print and warn); a raised error is the reason."""
     try:
         with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            fn()
+            fn(*args)
     except Exception as exc:  # every failure of a user's env is a row of the table
         return CheckResult(name, "fail", _reason(exc))
     return CheckResult(name, "pass")
@@ -326,10 +335,13 @@ def _reason(exc: BaseException) -> str:
 
 
 # ---------------------------------------------------------------------- seed test
-def _seed_check(name: str, factory: EnvFactory | None, make: Callable, mode: str, cycles: int, seed: int) -> CheckResult:
+def _seed_check(
+    name: str, factory: EnvFactory | None, make: Callable, mode: str, cycles: int, seed: int
+) -> CheckResult:
     if mode == "off":
         return CheckResult(name, "skip", "seed_test='off'")
     if factory is None:
+
         def same_env_twice() -> None:
             with make() as env:
                 first = _seeded_rollout(env, cycles, seed)
@@ -337,8 +349,11 @@ def _seed_check(name: str, factory: EnvFactory | None, make: Callable, mode: str
             _compare_rollouts(first, second)
 
         res = _run(name, same_env_twice)
-        return res if res.status == "fail" else CheckResult(name, "pass", "one instance reset twice (pass a factory "
-                                                                           "to compare two envs)")
+        return (
+            res
+            if res.status == "fail"
+            else CheckResult(name, "pass", "one instance reset twice (pass a factory to compare two envs)")
+        )
     if mode == "auto":
         with make() as env:
             env.reset(seed=seed)
@@ -437,7 +452,7 @@ class _Violations:
         self.first: dict[str, str] = {}
         self.seen: set[str] = set()
 
-    def check(self, name: str, ok: bool, message: Callable[[], str]) -> None:
+    def check(self, name: str, ok: bool, message: Callable[..., str]) -> None:
         self.seen.add(name)
         if not ok and name not in self.first:
             self.first[name] = message()
@@ -454,8 +469,16 @@ class _Violations:
         return out
 
 
-def _invariant_rollout(make: Callable, wrapper: Callable[..., ParallelEnv], chosen: list[str], horizon: int,
-                       kappa: float, beta: float, cycles: int, seed: int) -> dict[str, tuple[str, str]]:
+def _invariant_rollout(
+    make: Callable,
+    wrapper: Callable[..., ParallelEnv],
+    chosen: list[str],
+    horizon: int,
+    kappa: float,
+    beta: float,
+    cycles: int,
+    seed: int,
+) -> dict[str, tuple[str, str]]:
     v = _Violations()
     skipped = {MASKS: "the env gives no action_mask", PASSTHROUGH: "every agent is a FoRL agent"}
     try:
@@ -487,61 +510,100 @@ def _invariant_rollout(make: Callable, wrapper: Callable[..., ParallelEnv], chos
                 for a in chosen:
                     if a not in actions:
                         continue
-                    announced = np.asarray(actions[a]).reshape(horizon, -1)
+                    announced: np.ndarray = np.asarray(actions[a]).reshape(horizon, -1)
                     if isinstance(prims[a], spaces.Discrete):
                         announced = announced.reshape(horizon)
-                    _check_step(v, a, prims[a], horizon, kappa, beta, announced, tap.received.get(a),
-                                infos.get(a, {}), rew.get(a), raw_rew.get(a, 0.0), history[a])
+                    _check_step(
+                        v,
+                        a,
+                        prims[a],
+                        horizon,
+                        kappa,
+                        beta,
+                        announced,
+                        tap.received.get(a),
+                        infos.get(a, {}),
+                        rew.get(a),
+                        raw_rew.get(a, 0.0),
+                        history[a],
+                    )
                     history[a].append(np.asarray(infos.get(a, {}).get("forecast", announced)))
                     previous[a] = announced[1:]
-                _check_observations(v, FEEDBACK_STEP, raw, [a for a in previous], prims, horizon, obs, raw_obs,
-                                    previous)
+                _check_observations(
+                    v, FEEDBACK_STEP, raw, [a for a in previous], prims, horizon, obs, raw_obs, previous
+                )
                 _check_masks(v, chosen, horizon, infos, raw_infos, prims)
-                v.check(PASSTHROUGH, data_equivalence(term, raw_term) and data_equivalence(trunc, raw_trunc),
-                        lambda: "terminations/truncations differ from the env's")
+                v.check(
+                    PASSTHROUGH,
+                    data_equivalence(term, raw_term) and data_equivalence(trunc, raw_trunc),
+                    lambda: "terminations/truncations differ from the env's",
+                )
                 for a in others:
                     if a in actions:
-                        v.check(PASSTHROUGH, data_equivalence(tap.received.get(a), actions[a]),
-                                lambda a=a: f"agent {a!r}: the env received {tap.received.get(a)!r}, "
-                                            f"not the action given {actions[a]!r}")
+                        v.check(
+                            PASSTHROUGH,
+                            data_equivalence(tap.received.get(a), actions[a]),
+                            lambda a=a, given=actions[a]: (
+                                f"agent {a!r}: the env received {tap.received.get(a)!r}, not the action given {given!r}"
+                            ),
+                        )
                 _check_passthrough(v, others, (obs, infos, rew), (raw_obs, raw_infos, raw_rew))
     except Exception as exc:  # a wrapper or env that raises on a valid random action
         return {ROLLOUT: ("fail", _reason(exc)), **v.rows(skipped)}
     return {ROLLOUT: ("pass", ""), **v.rows(skipped)}
 
 
-def _check_spaces(v: _Violations, env: ParallelEnv, raw: ParallelEnv, chosen: list[str], others: list[str],
-                  horizon: int) -> None:
+def _check_spaces(
+    v: _Violations, env: ParallelEnv, raw: ParallelEnv, chosen: list[str], others: list[str], horizon: int
+) -> None:
     for a in chosen:
-        prim, got = raw.action_space(a), env.action_space(a)
+        prim: Any = raw.action_space(a)
+        got: Any = env.action_space(a)
         if isinstance(prim, spaces.Discrete):
-            want: spaces.Space = spaces.MultiDiscrete([int(prim.n)] * horizon)
+            want: Any = spaces.MultiDiscrete([int(prim.n)] * horizon)
             ok = isinstance(got, spaces.MultiDiscrete) and np.array_equal(got.nvec, want.nvec)
-            size, fb_low, fb_high = int(prim.n), 0.0, 1.0
+            size = int(prim.n)
+            fb_low: Any = 0.0
+            fb_high: Any = 1.0
         else:
             want = spaces.Box(np.tile(prim.low, horizon), np.tile(prim.high, horizon), dtype=prim.dtype)
-            ok = (isinstance(got, spaces.Box) and got.shape == want.shape and np.array_equal(got.low, want.low)
-                  and np.array_equal(got.high, want.high))
+            ok = (
+                isinstance(got, spaces.Box)
+                and got.shape == want.shape
+                and np.array_equal(got.low, want.low)
+                and np.array_equal(got.high, want.high)
+            )
             size = int(prim.shape[0])
             fb_low = np.tile(np.minimum(prim.low, 0.0), horizon - 1)
             fb_high = np.tile(np.maximum(prim.high, 0.0), horizon - 1)
         v.check(SPACES, ok, lambda a=a, got=got, want=want: f"agent {a!r}: action space {got}, eq. 5/6 gives {want}")
-        flat = spaces.flatten_space(raw.observation_space(a))
+        flat: Any = spaces.flatten_space(raw.observation_space(a))
         k = (horizon - 1) * size
-        obs_space = env.observation_space(a)
+        obs_space: Any = env.observation_space(a)
         low = np.concatenate([flat.low, np.broadcast_to(fb_low, (k,))])
         high = np.concatenate([flat.high, np.broadcast_to(fb_high, (k,))])
-        ok = (isinstance(obs_space, spaces.Box) and obs_space.shape == (flat.shape[0] + k,)
-              and np.allclose(obs_space.low, low) and np.allclose(obs_space.high, high))
-        v.check(SPACES, ok, lambda a=a, s=obs_space, n=flat.shape[0] + k: f"agent {a!r}: observation space {s}, "
-                                                                          f"eq. 7 gives a Box of {n} entries")
+        ok = (
+            isinstance(obs_space, spaces.Box)
+            and obs_space.shape == (flat.shape[0] + k,)
+            and np.allclose(obs_space.low, low)
+            and np.allclose(obs_space.high, high)
+        )
+        v.check(
+            SPACES,
+            ok,
+            lambda a=a, s=obs_space, n=flat.shape[0] + k: (
+                f"agent {a!r}: observation space {s}, eq. 7 gives a Box of {n} entries"
+            ),
+        )
     for a in others:
-        v.check(PASSTHROUGH, env.action_space(a) == raw.action_space(a)
-                and env.observation_space(a) == raw.observation_space(a),
-                lambda a=a: f"agent {a!r}: spaces changed although it is not a FoRL agent")
+        v.check(
+            PASSTHROUGH,
+            env.action_space(a) == raw.action_space(a) and env.observation_space(a) == raw.observation_space(a),
+            lambda a=a: f"agent {a!r}: spaces changed although it is not a FoRL agent",
+        )
 
 
-def _feedback(prim: spaces.Space, horizon: int, forecasts: np.ndarray | None) -> np.ndarray:
+def _feedback(prim: Any, horizon: int, forecasts: np.ndarray | None) -> np.ndarray:
     """Eq. 7's feedback part, written out: one-hot per slot (discrete) or raw values (Box)."""
     if isinstance(prim, spaces.Discrete):
         n = int(prim.n)
@@ -554,48 +616,96 @@ def _feedback(prim: spaces.Space, horizon: int, forecasts: np.ndarray | None) ->
     return np.zeros((horizon - 1) * d) if forecasts is None else np.asarray(forecasts, dtype=np.float64).reshape(-1)
 
 
-def _check_observations(v: _Violations, name: str, raw: ParallelEnv, agents: list[str], prims: dict,
-                        horizon: int, obs: dict, raw_obs: dict, previous: dict) -> None:
+def _check_observations(
+    v: _Violations,
+    name: str,
+    raw: ParallelEnv,
+    agents: list[str],
+    prims: dict,
+    horizon: int,
+    obs: dict,
+    raw_obs: dict,
+    previous: dict,
+) -> None:
     for a in agents:
         if a not in obs or a not in raw_obs:
             continue
         got = np.asarray(obs[a], dtype=np.float64).reshape(-1)
-        env_part = spaces.flatten(raw.observation_space(a), raw_obs[a]).astype(np.float64)
+        env_part = np.asarray(spaces.flatten(raw.observation_space(a), raw_obs[a]), dtype=np.float64)
         want = np.concatenate([env_part, _feedback(prims[a], horizon, previous.get(a))])
         ok = got.shape == want.shape and np.allclose(got, want, rtol=1e-6, atol=1e-6)
-        v.check(name, ok, lambda a=a, got=got, want=want: f"agent {a!r}: observation {_short(got)}, "
-                                                          f"expected env obs ⊕ feedback {_short(want)}")
+        v.check(
+            name,
+            ok,
+            lambda a=a, got=got, want=want: (
+                f"agent {a!r}: observation {_short(got)}, expected env obs ⊕ feedback {_short(want)}"
+            ),
+        )
 
 
-def _check_step(v: _Violations, agent: str, prim: spaces.Space, horizon: int, kappa: float, beta: float,
-                announced: np.ndarray, received: Any, info: dict, reward: Any, raw_reward: float,
-                history: list[np.ndarray]) -> None:
+def _check_step(
+    v: _Violations,
+    agent: str,
+    prim: spaces.Space,
+    horizon: int,
+    kappa: float,
+    beta: float,
+    announced: np.ndarray,
+    received: Any,
+    info: dict,
+    reward: Any,
+    raw_reward: float,
+    history: list[np.ndarray],
+) -> None:
     discrete = isinstance(prim, spaces.Discrete)
     executed = announced[0]
-    ok = received is not None and (int(np.asarray(received).reshape(-1)[0]) == int(executed) and
-                                   np.asarray(received).size == 1 if discrete
-                                   else np.allclose(np.asarray(received, dtype=np.float64), executed))
-    v.check(EXECUTED, ok, lambda: f"agent {agent!r}: announced {announced.tolist()}, the env received {received!r} "
-                                  "(element 0 must be executed)")
+    ok = received is not None and (
+        int(np.asarray(received).reshape(-1)[0]) == int(executed) and np.asarray(received).size == 1
+        if discrete
+        else np.allclose(np.asarray(received, dtype=np.float64), executed)
+    )
+    v.check(
+        EXECUTED,
+        ok,
+        lambda: (
+            f"agent {agent!r}: announced {announced.tolist()}, the env received {received!r} "
+            "(element 0 must be executed)"
+        ),
+    )
     forecast = info.get("forecast")
-    v.check(EXECUTED, forecast is not None and np.array_equal(np.asarray(forecast).reshape(announced.shape), announced),
-            lambda: f"agent {agent!r}: infos['forecast'] = {forecast!r}, announced {announced.tolist()}")
+    v.check(
+        EXECUTED,
+        forecast is not None and np.array_equal(np.asarray(forecast).reshape(announced.shape), announced),
+        lambda: f"agent {agent!r}: infos['forecast'] = {forecast!r}, announced {announced.tolist()}",
+    )
     # eq. 8 from the announcements in the infos: r_pred_t = −Σ_k κ β^{k−1} mismatch(Â^{(k)}_{t−k}, A_t)
     a_t = np.asarray(forecast if forecast is not None else announced).reshape(announced.shape)[0]
     expected = 0.0
     for k in range(1, min(horizon - 1, len(history)) + 1):
         made = history[-k].reshape(announced.shape)[k]
-        m = float(made != a_t) if discrete else float(np.linalg.norm(np.asarray(made, np.float64) - np.asarray(a_t, np.float64)))
+        m = (
+            float(made != a_t)
+            if discrete
+            else float(np.linalg.norm(np.asarray(made, np.float64) - np.asarray(a_t, np.float64)))
+        )
         expected -= kappa * beta ** (k - 1) * m
     r_pred = info.get("r_pred")
-    v.check(RPRED, r_pred is not None and math.isclose(float(r_pred), expected, rel_tol=1e-6, abs_tol=1e-6),
-            lambda: f"agent {agent!r}: infos['r_pred'] = {r_pred!r}, eq. 8 gives {expected:.6g}")
+    v.check(
+        RPRED,
+        r_pred is not None and math.isclose(float(r_pred), expected, rel_tol=1e-6, abs_tol=1e-6),
+        lambda: f"agent {agent!r}: infos['r_pred'] = {r_pred!r}, eq. 8 gives {expected:.6g}",
+    )
     r_env = info.get("r_env")
-    v.check(RPRED, r_env is not None and math.isclose(float(r_env), float(raw_reward), rel_tol=1e-9, abs_tol=1e-9),
-            lambda: f"agent {agent!r}: infos['r_env'] = {r_env!r}, the env's reward is {raw_reward!r}")
-    v.check(RPRED, reward is not None and math.isclose(float(reward), float(raw_reward) + expected, rel_tol=1e-6,
-                                                        abs_tol=1e-6),
-            lambda: f"agent {agent!r}: reward {reward!r}, r_env + r_pred = {float(raw_reward) + expected:.6g}")
+    v.check(
+        RPRED,
+        r_env is not None and math.isclose(float(r_env), float(raw_reward), rel_tol=1e-9, abs_tol=1e-9),
+        lambda: f"agent {agent!r}: infos['r_env'] = {r_env!r}, the env's reward is {raw_reward!r}",
+    )
+    v.check(
+        RPRED,
+        reward is not None and math.isclose(float(reward), float(raw_reward) + expected, rel_tol=1e-6, abs_tol=1e-6),
+        lambda: f"agent {agent!r}: reward {reward!r}, r_env + r_pred = {float(raw_reward) + expected:.6g}",
+    )
 
 
 def _check_masks(v: _Violations, agents: list[str], horizon: int, infos: dict, raw_infos: dict, prims: dict) -> None:
@@ -605,10 +715,20 @@ def _check_masks(v: _Violations, agents: list[str], horizon: int, infos: dict, r
             continue
         got = (infos.get(a) or {}).get("action_mask")
         n = int(prims[a].n)
-        ok = (isinstance(got, tuple) and len(got) == horizon and np.array_equal(np.asarray(got[0]), raw_mask)
-              and all(np.array_equal(np.asarray(m), np.ones(n)) for m in got[1:]))
-        v.check(MASKS, ok, lambda a=a, got=got, raw_mask=raw_mask: f"agent {a!r}: env mask {np.asarray(raw_mask).tolist()}"
-                                                                   f" became {got!r}; expected (mask, ones × {horizon - 1})")
+        ok = (
+            isinstance(got, tuple)
+            and len(got) == horizon
+            and np.array_equal(np.asarray(got[0]), raw_mask)
+            and all(np.array_equal(np.asarray(m), np.ones(n)) for m in got[1:])
+        )
+        v.check(
+            MASKS,
+            ok,
+            lambda a=a, got=got, raw_mask=raw_mask: (
+                f"agent {a!r}: env mask {np.asarray(raw_mask).tolist()}"
+                f" became {got!r}; expected (mask, ones × {horizon - 1})"
+            ),
+        )
 
 
 def _check_passthrough(v: _Violations, others: list[str], got: tuple, want: tuple) -> None:
@@ -616,9 +736,13 @@ def _check_passthrough(v: _Violations, others: list[str], got: tuple, want: tupl
     for a in others:
         for name, g, w in zip(names, got, want):
             if a in w or a in g:
-                v.check(PASSTHROUGH, data_equivalence(g.get(a), w.get(a)),
-                        lambda a=a, name=name, g=g, w=w: f"agent {a!r}: {name} {_short(g.get(a))} differs from the "
-                                                         f"env's {_short(w.get(a))}")
+                v.check(
+                    PASSTHROUGH,
+                    data_equivalence(g.get(a), w.get(a)),
+                    lambda a=a, name=name, g=g, w=w: (
+                        f"agent {a!r}: {name} {_short(g.get(a))} differs from the env's {_short(w.get(a))}"
+                    ),
+                )
 
 
 def _short(x: Any) -> str:
@@ -630,9 +754,10 @@ def _short(x: Any) -> str:
 def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``check`` sub-command to a ``forl-ma`` argparse sub-parser collection."""
     p = subparsers.add_parser(
-        "check", help="check that an env passes PettingZoo's tests and the FoRL invariants",
+        "check",
+        help="check that an env passes PettingZoo's tests and the FoRL invariants",
         description="Run PettingZoo's parallel and AEC API tests and a seed test on ENV_SPEC, raw and "
-                    "FoRL-wrapped, and the FoRL invariants; exits 1 when any check fails.",
+        "FoRL-wrapped, and the FoRL invariants; exits 1 when any check fails.",
     )
     _add_check_arguments(p)
     p.set_defaults(func=run_check)
@@ -653,8 +778,17 @@ def _add_check_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_check(args: argparse.Namespace) -> int:
     """Run :func:`check_env` for parsed ``args``; print the table; 0 when every check passed, else 1."""
-    report = check_env(args.env, agents=args.agents, horizon=args.horizon, kappa=args.kappa, beta=args.beta,
-                       cycles=args.cycles, seed=args.seed, seed_test=args.seed_test, env_kwargs=args.env_kwargs)
+    report = check_env(
+        args.env,
+        agents=args.agents,
+        horizon=args.horizon,
+        kappa=args.kappa,
+        beta=args.beta,
+        cycles=args.cycles,
+        seed=args.seed,
+        seed_test=args.seed_test,
+        env_kwargs=args.env_kwargs,
+    )
     print(report.format_table())
     return 0 if report.ok else 1
 
@@ -669,4 +803,3 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, TypeError) as exc:
         p.error(str(exc))
     return 2
-

@@ -37,8 +37,13 @@ def cycle_policy(period: int = 4) -> CallablePolicy:
 def iid_policy(n: int, seed: int = 0) -> CallablePolicy:
     """iid uniform actions in ``range(n)`` from a generator seeded with ``seed`` (not Markov)."""
     rng = np.random.default_rng(seed)
-    return CallablePolicy(lambda o: rng.integers(n, size=len(o)), batched=True, markov=False, name="iid",
-                          non_markov_reason="draws iid random actions")
+    return CallablePolicy(
+        lambda o: rng.integers(n, size=len(o)),
+        batched=True,
+        markov=False,
+        name="iid",
+        non_markov_reason="draws iid random actions",
+    )
 
 
 def linear_softmax_policy(W: np.ndarray) -> CallablePolicy:

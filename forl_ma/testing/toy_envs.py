@@ -98,8 +98,15 @@ class ClockEnv(ParallelEnv):
 
     metadata = {"name": "clock_v0", "render_modes": [], "is_parallelizable": True}
 
-    def __init__(self, n_agents: int = 1, period: int = 4, T: int = 50, n_actions: int = 4,
-                 noise_dims: int = 1, obs_noise: float = 0.0):
+    def __init__(
+        self,
+        n_agents: int = 1,
+        period: int = 4,
+        T: int = 50,
+        n_actions: int = 4,
+        noise_dims: int = 1,
+        obs_noise: float = 0.0,
+    ):
         self.possible_agents = [f"agent_{i}" for i in range(n_agents)]
         self.agents: list[str] = []
         self.period, self.T, self.n_actions = period, T, n_actions
