@@ -50,6 +50,7 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 from pettingzoo.utils import aec_to_parallel, parallel_to_aec
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
+from forl_ma.envs import ENV_MODULES, make_parallel_env
 from forl_ma.forl import FoRLWrapper
 from forl_ma.utils.cli_args import json_object
 
@@ -124,8 +125,6 @@ def resolve_env_spec(spec: str, env_kwargs: dict | None = None) -> EnvFactory:
     Raises:
         ValueError: when the spec names nothing importable, naming the spec.
     """
-    from forl_ma.envs import ENV_MODULES
-
     kwargs = dict(env_kwargs or {})
     if spec in ENV_MODULES:
         return functools.partial(_build_registered, spec, kwargs)
@@ -144,8 +143,6 @@ def resolve_env_spec(spec: str, env_kwargs: dict | None = None) -> EnvFactory:
 
 
 def _build_registered(name: str, kwargs: dict) -> ParallelEnv:
-    from forl_ma.envs import make_parallel_env
-
     return make_parallel_env(name, **kwargs)
 
 
