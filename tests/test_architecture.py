@@ -145,7 +145,7 @@ def test_no_import_cycles_among_module_level_imports():
 
 def test_function_level_imports_are_only_optional_heavy_dependencies():
     offenders = []
-    for module, path in MODULES.items():
+    for path in MODULES.values():
         rel = path.relative_to(PACKAGE.parent).as_posix()
         tree = ast.parse(path.read_text(), filename=str(path))
         for node in function_level_imports(tree):

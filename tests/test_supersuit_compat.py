@@ -1,5 +1,5 @@
 """Users who vectorise with SuperSuit still get a working FoRL pipeline (without ``seed=``, which
-SuperSuit's ConcatVecEnv lacks: see DESIGN.md's pitfalls; forl-ma's own ParallelVecEnv has it)."""
+SuperSuit's ConcatVecEnv lacks: see the README's SuperSuit note; forl-ma's own ParallelVecEnv has it)."""
 
 import pytest
 

@@ -1,4 +1,4 @@
-"""Coupled learners: agents observe other agents' *delivered* forecasts (DESIGN.md "Data flow").
+"""Coupled learners: agents observe other agents' *delivered* forecasts (docs/architecture.md).
 
 :class:`ForecastSharingWrapper` appends to an agent's observation what the channel delivered
 to it from chosen senders (e.g. on ``arterial_v0`` each signal sees its upstream neighbour's

@@ -1,4 +1,4 @@
-"""What a light that is not a FoRL agent publishes (DESIGN.md "GLOSA").
+"""What a light that is not a FoRL agent publishes on the GLOSA channel (paper appendix A.2.1).
 
 Receivers know only what was delivered: a PPO light publishes its current action (one
 decision step, 3 s), a fixed-time light its upcoming plan, a light SUMO runs itself its known

@@ -4,9 +4,10 @@ action (compression C, section 4.2) and the variable-length (thresholded) foreca
 Conventions used throughout ``forl_ma.probes``:
 
 * a *sample* is a step t of an episode; its forecast of horizon h is the sequence
-  (Â_t, Â_{t+1}, ..., Â_{t+h-1}) compared with the executed (A_t, ..., A_{t+h-1}). This is the
-  DESIGN.md form of eq. 2 (the history H_{<=t} of the paper includes S_t but not A_t, so the
-  paper's A_{t+1:t+L} and our A_{t:t+h-1} are the same window up to an index shift);
+  (Â_t, Â_{t+1}, ..., Â_{t+h-1}) compared with the executed (A_t, ..., A_{t+h-1}). This is
+  eq. 2 with its index shifted (the paper's history H_{<=t} includes S_t but not A_t, so the
+  paper's A_{t+1:t+L} and our A_{t:t+h-1} are the same window), the form IF(h) uses too
+  (docs/glossary.md);
 * a sample exists only where t+h-1 lies inside the same (recorded) episode;
 * discrete sequences have shape (N, h) (integers); continuous ones (N, h, d).
 """

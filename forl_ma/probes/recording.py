@@ -215,7 +215,7 @@ def record_dataset(
     deterministic: bool = True,
     meta: dict | None = None,
 ) -> ProbeDataset:
-    """Record train/val/test splits (defaults 100k/50k/50k env steps, DESIGN.md) with the
+    """Record train/val/test splits (defaults 100k/50k/50k env steps, the paper's sizes) with the
     policies acting deterministically (mode) unless ``deterministic=False``."""
     wrapper = find_forl_wrapper(env)
     specs = {a: ActionSpec.from_space(_primitive_space(env, a)) for a in env.possible_agents}

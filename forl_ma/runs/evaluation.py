@@ -1,6 +1,6 @@
 """Evaluate a policy on a PettingZoo env: r_env per episode and Internal Forecast accuracy IF(h).
 
-IF(h) (DESIGN.md): the share of steps t whose announced (A_t, Â_{t+1}, …, Â_{t+h−1}) equals the
+IF(h) (docs/glossary.md): the share of steps t whose announced (A_t, Â_{t+1}, …, Â_{t+h−1}) equals the
 executed (A_t, …, A_{t+h−1}), over the steps whose window ends inside the episode; h = 2..L.
 For continuous actions ERR(h) = mean Σ_{k=1}^{h−1} ‖Â^{(k)}_t − A_{t+k}‖₂ instead.
 """

@@ -1,4 +1,4 @@
-"""Traffic-signal control on SUMO (paper appendix A.2; DESIGN.md "The traffic-signal environment").
+"""Traffic-signal control on SUMO (paper appendix A.2): a decision every 3 s among green phases.
 
 Modules, one job each:
 

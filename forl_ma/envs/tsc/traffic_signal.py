@@ -6,7 +6,7 @@ network's own (fixed-time) program, the links it controls (link index → incomi
 outgoing lane), the incoming approaches. Per episode it is *bound* to a running simulation
 and then drives the light one simulated second at a time.
 
-Action rule (paper, appendix A.2; DESIGN.md "The traffic-signal environment"):
+Action rule (paper, appendix A.2):
 the action is the index of the **green phase wanted next**. At a decision instant
 
 - same green as now → the green continues;
