@@ -51,7 +51,8 @@ def lipschitz_proxy(
 ) -> dict:
     """Q of ``policy`` around the recorded states of ``data``.
 
-    :return: {"Q": mean, "median", "p90", "n", "sigma", "state_metric", "output_norm": "l2"}.
+    Returns:
+        {"Q": mean, "median", "p90", "n", "sigma", "state_metric", "output_norm": "l2"}.
     """
     data.require_nonempty("dataset for the Lipschitz proxy")
     if not policy.markov:

@@ -54,7 +54,8 @@ def state_visitation_test(
     """Train (or reuse ``sap``) on agent A; evaluate on A's full test set and on the subset of
     A's test set nearest to B's test states.
 
-    :return: {"full": {h: acc}, "matched": {h: acc}, "n_matched", "n_unique_matched",
+    Returns:
+        {"full": {h: acc}, "matched": {h: acc}, "n_matched", "n_unique_matched",
         "mean_nn_distance" (standardised units), "variant"}.
     """
     if test_a.obs.shape[1] != test_b.obs.shape[1]:

@@ -112,9 +112,11 @@ def fit(
 ) -> dict:
     """Train ``model`` with Adam on mini-batches of sample indices.
 
-    :param loss_fn: ``loss_fn(model, idx, split)`` → mean loss over the batch ``idx`` of split
-        ``"train"`` or ``"val"``.
-    :return: history dict (epoch train/val losses, best epoch, seconds, stop reason).
+    Args:
+        loss_fn: ``loss_fn(model, idx, split)`` → mean loss over the batch ``idx`` of split
+            ``"train"`` or ``"val"``.
+    Returns:
+        history dict (epoch train/val losses, best epoch, seconds, stop reason).
     """
     if n_train <= 0:
         raise ValueError("no training samples (empty training split or horizon longer than every episode)")
