@@ -12,6 +12,7 @@ Err_seq in action units. A probe that cannot run for an agent is ``None`` with i
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import math
 import os
@@ -190,7 +191,7 @@ def format_table(report: dict | list[dict]) -> str:
     for r in rows:
         disc = r["metric"] == "acc_seq"
         for i, h in enumerate(r["horizons"]):
-            g = lambda k: r[k].get(h, r[k].get(str(h)))  # noqa: E731 (JSON round trips make keys str)
+            g = functools.partial(_at_horizon, r, h)
             q = f"{r['Q']:.3f}" if (i == 0 and r["Q"] is not None) else ("/" if i == 0 else "")
             c = f"{r['C']:.3f}" if (i == 0 and r["C"] is not None) else ""
             name = r["label"] if i == 0 else ""
@@ -210,7 +211,7 @@ def report_rows_flat(report: dict) -> list[dict]:
     flat = []
     for r in report["rows"]:
         for h in r["horizons"]:
-            g = lambda k: r[k].get(h, r[k].get(str(h)))  # noqa: E731
+            g = functools.partial(_at_horizon, r, h)
             flat.append({
                 "label": r["label"], "agent": r["agent"], "metric": r["metric"], "h": h,
                 "IF": g("IF"), "SAP": g("SAP"), "SAP_IS": g("SAP_IS"), "WMU": g("WMU"),
@@ -218,6 +219,11 @@ def report_rows_flat(report: dict) -> list[dict]:
                 "n_train": r["sizes"]["train"], "n_val": r["sizes"]["val"], "n_test": r["sizes"]["test"],
             })
     return flat
+
+
+def _at_horizon(row: dict, h: int, key: str):
+    """``row[key]`` at horizon ``h`` (JSON round trips turn the int keys into strings)."""
+    return row[key].get(h, row[key].get(str(h)))
 
 
 def write_report(report: dict, path: str | os.PathLike) -> tuple[Path, Path]:
