@@ -12,8 +12,8 @@ Err_seq in action units. A probe that cannot run for an agent is ``None`` with i
 from __future__ import annotations
 
 import csv
+import functools
 import io
-import json
 import math
 import os
 import time
@@ -23,13 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
-from forl_ma.probes.dataset import ProbeDataset, _atomic_write_bytes
+from forl_ma.probes.dataset import ProbeDataset
 from forl_ma.probes.lipschitz import lipschitz_proxy
 from forl_ma.probes.metrics import bits_per_action, internal_forecast, valid_starts, variable_length_forecast
 from forl_ma.probes.policies import ProbePolicy
 from forl_ma.probes.sap import SAP
 from forl_ma.probes.transformer import TransformerConfig
 from forl_ma.probes.wmu import WMU, wmu_supported
+from forl_ma.utils.io import write_json_atomic, write_text_atomic
 
 __all__ = ["ProbeConfig", "probe_agent", "probe_dataset", "format_table", "write_report", "report_rows_flat"]
 
@@ -190,7 +191,7 @@ def format_table(report: dict | list[dict]) -> str:
     for r in rows:
         disc = r["metric"] == "acc_seq"
         for i, h in enumerate(r["horizons"]):
-            g = lambda k: r[k].get(h, r[k].get(str(h)))  # noqa: E731 (JSON round trips make keys str)
+            g = functools.partial(_at_horizon, r, h)
             q = f"{r['Q']:.3f}" if (i == 0 and r["Q"] is not None) else ("/" if i == 0 else "")
             c = f"{r['C']:.3f}" if (i == 0 and r["C"] is not None) else ""
             name = r["label"] if i == 0 else ""
@@ -210,7 +211,7 @@ def report_rows_flat(report: dict) -> list[dict]:
     flat = []
     for r in report["rows"]:
         for h in r["horizons"]:
-            g = lambda k: r[k].get(h, r[k].get(str(h)))  # noqa: E731
+            g = functools.partial(_at_horizon, r, h)
             flat.append({
                 "label": r["label"], "agent": r["agent"], "metric": r["metric"], "h": h,
                 "IF": g("IF"), "SAP": g("SAP"), "SAP_IS": g("SAP_IS"), "WMU": g("WMU"),
@@ -220,19 +221,9 @@ def report_rows_flat(report: dict) -> list[dict]:
     return flat
 
 
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating, float)):
-        f = float(o)
-        return None if math.isnan(f) else f
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    return o
+def _at_horizon(row: dict, h: int, key: str):
+    """``row[key]`` at horizon ``h`` (JSON round trips turn the int keys into strings)."""
+    return row[key].get(h, row[key].get(str(h)))
 
 
 def write_report(report: dict, path: str | os.PathLike) -> tuple[Path, Path]:
@@ -240,8 +231,7 @@ def write_report(report: dict, path: str | os.PathLike) -> tuple[Path, Path]:
     path = Path(path)
     if path.suffix != ".json":
         path = path / "probe_report.json"
-    text = json.dumps(_jsonable(report), indent=2).encode()
-    _atomic_write_bytes(path, lambda fh: fh.write(text))
+    write_json_atomic(path, report, nan_as_null=True)
     flat = report_rows_flat(report)
     buf = io.StringIO()
     if flat:
@@ -249,6 +239,5 @@ def write_report(report: dict, path: str | os.PathLike) -> tuple[Path, Path]:
         w.writeheader()
         w.writerows(flat)
     csv_path = path.with_suffix(".csv")
-    data = buf.getvalue().encode()
-    _atomic_write_bytes(csv_path, lambda fh: fh.write(data))
+    write_text_atomic(csv_path, buf.getvalue())
     return path, csv_path
