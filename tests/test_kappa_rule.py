@@ -3,7 +3,7 @@
 import pytest
 
 from forl_ma.forl.kappa import random_reward_scale, suggest_kappa
-from tests.toy_envs import ToyEnv
+from forl_ma.testing import ToyEnv
 
 
 def test_suggest_kappa_bounds_the_worst_step_penalty_hand_computed():
