@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from forl_ma.forl import FoRLWrapper, ForecastLedger, rc_reward
+from forl_ma.forl import FoRLWrapper, ForecastLedger, ForecastSpec, rc_reward, rc_weights
 from tests.toy_envs import ToyEnv
 
 
@@ -67,8 +67,12 @@ def test_rc_reward_continuous_uses_l2_norm():
 
 
 def test_rc_reward_function_direct():
-    assert rc_reward([1.0, 0.0, 1.0], kappa=0.2, beta=0.5) == pytest.approx(-(0.2 + 0.2 * 0.25))
-    assert rc_reward([], kappa=1.0, beta=1.0) == 0.0
+    # κ = 0.2, β = 0.5, L = 4: weights κβ^{k-1} = 0.2, 0.1, 0.05
+    weights = rc_weights(4, kappa=0.2, beta=0.5)
+    np.testing.assert_allclose(weights, [0.2, 0.1, 0.05])
+    assert rc_reward([1.0, 0.0, 1.0], weights) == pytest.approx(-(0.2 + 0.2 * 0.25))
+    assert rc_reward([0.5, 2.0], weights) == pytest.approx(-(0.2 * 0.5 + 0.1 * 2.0))  # continuous mismatches
+    assert rc_reward([], weights) == 0.0
 
 
 def test_observation_feedback_contents():
@@ -100,7 +104,7 @@ def test_only_executed_action_reaches_env_and_infos_carry_forecast():
 def test_if_hits_bookkeeping_matches_definition():
     # L=3; announcements a_t; executed A_t = a_t[0]
     seq = [(0, 1, 1), (1, 1, 0), (1, 2, 2), (2, 2, 2)]
-    ledger = ForecastLedger(horizon=3, kappa=0.0, beta=1.0, discrete=True)
+    ledger = ForecastLedger(ForecastSpec(horizon=3, kappa=0.0), discrete=True)
     resolved = [ledger.record(a[0], np.array(a[1:]))[1] for a in seq]
     assert resolved[0] == {}
     assert resolved[1] == {2: True}  # t0's 1-step forecast 1 == A_1
@@ -175,26 +179,6 @@ def test_bad_construction_raises_clear_errors():
                           ({"horizon": 2, "channel": object()}, "publish")]:
         with pytest.raises((ValueError, TypeError), match=match):
             FoRLWrapper(ToyEnv(), **kwargs)
-
-
-def test_forecast_probabilities_travel_with_the_next_message_only():
-    published = []
-
-    class Recorder:
-        def publish(self, message):
-            published.append(message)
-
-    env = FoRLWrapper(ToyEnv(length=5, agents=("d",)), horizon=3, channel=Recorder())
-    env.reset()
-    env.set_forecast_probabilities("d", [0.9, 0.6, 0.3])
-    env.step({"d": np.array([1, 1, 1])})
-    env.step({"d": np.array([1, 1, 1])})
-    np.testing.assert_allclose(published[0].probabilities, [0.9, 0.6, 0.3])
-    assert published[1].probabilities is None
-    with pytest.raises(ValueError, match=r"in \[0, 1\]"):
-        env.set_forecast_probabilities("d", [0.5, 1.5, 0.1])
-    with pytest.raises(KeyError, match="not a FoRL agent"):
-        env.set_forecast_probabilities("zz", [0.5, 0.5, 0.5])
 
 
 def test_env_action_mask_constrains_only_the_executed_slot():

@@ -83,7 +83,7 @@ def test_lc_update_teaches_forecast_heads_the_executed_actions(algo_cls):
             model.train()
         data = next(buf.get(None))
         _, _, _, dist = model.policy.evaluate_with_distribution(data.observations, data.actions)
-        ces[lam] = forecast_loss(dist, data.forecast_targets, data.forecast_mask, 2, 1.0)[0].item()
+        ces[lam] = forecast_loss(dist, data.forecast_targets, data.forecast_mask, model.layout, 1.0)[0].item()
         venv.close()
     assert ces[0.0] == pytest.approx(np.log(4), abs=0.05), ces
     assert ces[2.0] < 0.5, ces
@@ -100,7 +100,7 @@ def test_entropy_bonus_covers_the_chosen_heads(heads):
     obs = th.as_tensor(np.random.default_rng(0).normal(size=(8, venv.observation_space.shape[0])), dtype=th.float32)
     data = type("Batch", (), {"observations": obs})()
     _, _, entropy, dist = model._evaluate(data, th.zeros((8, 3), dtype=th.long))
-    head0 = executed_entropy(dist, 3)
+    head0 = executed_entropy(dist, model.layout)
     if heads == "executed":
         th.testing.assert_close(entropy, head0)
     else:

@@ -1,20 +1,28 @@
-"""Rollout buffer that also carries the Loss-Conditioning targets and masks (eq. 9)."""
+"""Rollout buffers that also carry the Loss-Conditioning targets and masks (eq. 9).
+
+:class:`ForecastRolloutBuffer` extends SB3's ``RolloutBuffer`` (Box observations) and
+:class:`ForecastDictRolloutBuffer` SB3's ``DictRolloutBuffer`` (Dict observations, e.g. the FoRL
+wrapper's ``obs_layout="dict"``); both build the targets once per rollout from the stored
+augmented actions with :func:`~forl_ma.agents.loss_conditioning.forecast_targets`.
+"""
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
-from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.buffers import DictRolloutBuffer, RolloutBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
 from forl_ma.agents.loss_conditioning import forecast_targets
+from forl_ma.forl.layout import ActionLayout
+
+__all__ = ["ForecastRolloutBufferSamples", "ForecastRolloutBuffer", "ForecastDictRolloutBuffer"]
 
 
 class ForecastRolloutBufferSamples(NamedTuple):
-    observations: th.Tensor
+    observations: Any  # th.Tensor, or a dict of them
     actions: th.Tensor
     old_values: th.Tensor
     old_log_prob: th.Tensor
@@ -24,33 +32,18 @@ class ForecastRolloutBufferSamples(NamedTuple):
     forecast_mask: th.Tensor  # (B, L-1) bool
 
 
-class ForecastRolloutBuffer(RolloutBuffer):
-    """SB3 ``RolloutBuffer`` + ``forecast_targets``/``forecast_mask`` built once per rollout.
+class _ForecastTargets:
+    """The forecast-target part shared by both buffers (a mixin before SB3's buffer class)."""
 
-    Args (besides RolloutBuffer's):
-        horizon: L of the augmented action space (MultiDiscrete([n]*L) or Box(L·d)).
-    """
-
-    def __init__(self, buffer_size, observation_space, action_space, device="auto", gae_lambda=1, gamma=0.99, n_envs=1, horizon: int = 1):
+    def __init__(self, buffer_size, observation_space, action_space, device="auto", gae_lambda=1, gamma=0.99,
+                 n_envs=1, horizon: int = 1):
         self.horizon = int(horizon)
-        self.discrete = isinstance(action_space, spaces.MultiDiscrete)
-        if self.discrete:
-            if len(action_space.nvec) != self.horizon:
-                raise ValueError(f"MultiDiscrete with {len(action_space.nvec)} heads does not match horizon {horizon}")
-            self.action_size, self.low, self.high = 1, None, None
-        elif isinstance(action_space, spaces.Box) and action_space.shape[0] % self.horizon == 0:
-            self.action_size = action_space.shape[0] // self.horizon
-            self.low = action_space.low[: self.action_size]
-            self.high = action_space.high[: self.action_size]
-        else:
-            raise ValueError(f"action space {action_space} is not a FoRL space with horizon {horizon}")
+        self.layout = ActionLayout.from_augmented(action_space, self.horizon)
         super().__init__(buffer_size, observation_space, action_space, device, gae_lambda, gamma, n_envs)
 
     def compute_returns_and_advantage(self, last_values: th.Tensor, dones: np.ndarray) -> None:
         super().compute_returns_and_advantage(last_values, dones)
-        self.forecast_targets, self.forecast_mask = forecast_targets(
-            self.actions, self.episode_starts, self.horizon, self.action_size, self.discrete, self.low, self.high
-        )
+        self.forecast_targets, self.forecast_mask = forecast_targets(self.actions, self.episode_starts, self.layout)
 
     def get(self, batch_size: int | None = None):
         if not self.generator_ready:
@@ -65,3 +58,18 @@ class ForecastRolloutBuffer(RolloutBuffer):
             forecast_targets=th.as_tensor(self.forecast_targets[batch_inds], device=self.device),
             forecast_mask=th.as_tensor(self.forecast_mask[batch_inds], device=self.device),
         )
+
+
+class ForecastRolloutBuffer(_ForecastTargets, RolloutBuffer):
+    """SB3 ``RolloutBuffer`` + ``forecast_targets``/``forecast_mask``.
+
+    Args (besides RolloutBuffer's):
+        horizon: L of the augmented action space (MultiDiscrete([n]*L) or Box(L·d)).
+    Raises:
+        ValueError: an action space that is not L slots of one primitive action.
+    """
+
+
+class ForecastDictRolloutBuffer(_ForecastTargets, DictRolloutBuffer):
+    """SB3 ``DictRolloutBuffer`` + ``forecast_targets``/``forecast_mask``; arguments as
+    :class:`ForecastRolloutBuffer`."""

@@ -2,19 +2,26 @@
 
 Both are subclasses: rollouts, GAE, saving/loading and logging are SB3's own. What changes:
 
-- the policy is :class:`~forl_ma.agents.policies.FoRLActorCriticPolicy` (batched L-head output);
-- the rollout buffer is :class:`~forl_ma.agents.forecast_buffer.ForecastRolloutBuffer`, which
-  carries A_{t+k} targets and masks;
-- ``train()`` adds ``lam · L_forecast`` to SB3's loss (marked ``# FoRL`` below; the rest follows
-  SB3 2.9's ``PPO.train`` / ``A2C.train`` line by line) and logs ``train/forecast_loss``,
+- the policy is :class:`~forl_ma.agents.policies.FoRLActorCriticPolicy` (batched L-head output;
+  ``"CnnPolicy"`` / ``"MultiInputPolicy"`` get the same head on SB3's image / Dict extractors);
+- the rollout buffer is :class:`~forl_ma.agents.forecast_buffer.ForecastRolloutBuffer` (or its
+  Dict-observation twin), which carries A_{t+k} targets and masks;
+- ``train()`` is SB3 2.9's ``PPO.train`` / ``A2C.train`` copied verbatim with the FoRL
+  insertions between ``# --- FoRL: … ---`` and ``# --- end FoRL ---`` comments; an SB3 line a
+  FoRL insertion replaces stays below it as ``# SB3: <line>``. ``tests/test_sb3_copy.py``
+  checks that removing the insertions (and uncommenting the ``# SB3:`` lines) gives SB3's
+  installed source, and that λ = 0 updates are bit-identical to SB3's. The insertions add
+  ``lam · L_forecast`` to the loss, apply ``entropy_heads`` and log ``train/forecast_loss``,
   ``train/forecast_loss_k{k}`` and ``train/entropy_executed`` (entropy of A_t's head only).
 
-RC (eq. 8) lives in the env wrapper (:class:`~forl_ma.agents.FoRLWrapper`), so the paper's
-variants are settings: RC = wrapper κ > 0 with ``lam=0``; LC = κ = 0 with ``lam > 0``; RC+LC both.
-With ``lam=0`` the update is exactly SB3's.
+RC (eq. 8) lives in the env wrapper (:class:`~forl_ma.forl.FoRLWrapper`), so the paper's
+variants are settings: RC = wrapper κ > 0 without LC; LC = κ = 0 with λ > 0; RC+LC both.
+The SB3 version is pinned in pyproject (``stable-baselines3>=2.9,<2.10``) because of the copy.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -23,83 +30,143 @@ from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
 
-from forl_ma.agents.forecast_buffer import ForecastRolloutBuffer
+from forl_ma.agents.forecast_buffer import ForecastDictRolloutBuffer, ForecastRolloutBuffer
 from forl_ma.agents.loss_conditioning import executed_entropy, forecast_loss
-from forl_ma.agents.policies import FoRLActorCriticPolicy
+from forl_ma.agents.policies import FORL_POLICY_ALIASES
+from forl_ma.forl.layout import ActionLayout
+from forl_ma.forl.spec import ENTROPY_HEADS, ForecastSpec, LossConditioningSpec
+
+__all__ = ["FoRLPPO", "FoRLA2C", "ENTROPY_HEADS", "NO_LOSS_CONDITIONING", "infer_horizon"]
+
+#: the learner without Loss Conditioning: λ = 0 (plain SB3 updates), SB3's entropy bonus
+NO_LOSS_CONDITIONING = LossConditioningSpec(lam=0.0, entropy_heads="all")
 
 
-def infer_horizon(action_space: spaces.Space, horizon: int | None) -> int:
-    """L of a FoRL action space: MultiDiscrete's head count, or the given value for a Box."""
+def infer_horizon(action_space: spaces.Space, horizon: int | None, env_horizon: int | None = None) -> int:
+    """L of a FoRL action space, checked against what the trainer was told and the env's L.
+
+    Args:
+        action_space: MultiDiscrete([n]*L) or Box(L·d).
+        horizon: the trainer's ``horizon`` argument (required for a Box: Box(L·d) does not reveal L).
+        env_horizon: L of the env's FoRL wrapper when the env can tell (None otherwise).
+    Raises:
+        ValueError: ``horizon`` disagreeing with the env's L or with the action space
+            (MultiDiscrete: L slots; Box: length L·d with L-periodic bounds).
+        TypeError: another action space.
+    """
+    if horizon is not None and env_horizon is not None and int(horizon) != int(env_horizon):
+        raise ValueError(f"horizon={horizon} disagrees with the env's FoRL wrapper (L={env_horizon})")
     if isinstance(action_space, spaces.MultiDiscrete):
-        if horizon is not None and horizon != len(action_space.nvec):
-            raise ValueError(f"horizon {horizon} does not match {action_space} ({len(action_space.nvec)} heads)")
-        return len(action_space.nvec)
+        L = len(action_space.nvec)
+        if horizon is not None and horizon != L:
+            raise ValueError(f"horizon={horizon} disagrees with the env's augmented action space {action_space} "
+                             f"(MultiDiscrete has L={L} slots)")
+        return L
     if isinstance(action_space, spaces.Box) and len(action_space.shape) == 1:
+        horizon = horizon if horizon is not None else env_horizon
         if horizon is None:
             raise ValueError("horizon is required for a Box action space (Box(L·d) does not reveal L)")
-        if action_space.shape[0] % horizon:
-            raise ValueError(f"Box of size {action_space.shape[0]} is not divisible into horizon {horizon}")
+        size = action_space.shape[0]
+        if size % horizon:
+            raise ValueError(f"horizon={horizon} disagrees with the env's augmented action space {action_space}: "
+                             f"its length {size} is not L·d for L={horizon}")
+        d = size // horizon
+        for name, bound in (("low", action_space.low), ("high", action_space.high)):
+            rows = bound.reshape(horizon, d)
+            if not np.array_equal(rows, np.broadcast_to(rows[0], rows.shape)):
+                raise ValueError(f"horizon={horizon} disagrees with the env's augmented action space {action_space}: "
+                                 f"its {name} bounds are not L tiles of one primitive action (eq. 6)")
         return int(horizon)
     raise TypeError(f"FoRL trainers need a MultiDiscrete([n]*L) or Box(L·d) action space, got {action_space}")
 
 
-#: which heads SB3's entropy bonus (``ent_coef``) covers: ``"all"`` the joint entropy of the L
-#: heads (SB3's MultiDiscrete default), ``"executed"`` head 0 only, so the bonus keeps A_t
-#: exploring without pushing the forecast heads away from the executed action.
-ENTROPY_HEADS = ("all", "executed")
+def _env_forecast_spec(env: Any) -> ForecastSpec | None:
+    """The ForecastSpec of the FoRL wrapper behind a VecEnv, when the VecEnv can tell."""
+    get_attr = getattr(env, "get_attr", None)
+    if get_attr is None:
+        return None
+    try:
+        value = get_attr("forecast_spec", indices=[0])[0]
+    except Exception:  # a VecEnv (SuperSuit, SB3 wrappers) that cannot answer: nothing to check against
+        return None
+    return value if isinstance(value, ForecastSpec) else None
 
 
 class _ForecastLossMixin:
-    """The LC pieces shared by FoRL-PPO and FoRL-A2C."""
+    """The LC pieces shared by FoRL-PPO and FoRL-A2C.
 
-    policy_aliases = {"MlpPolicy": FoRLActorCriticPolicy}
+    Args:
+        policy, env, **kwargs: as for SB3's PPO / A2C.
+        horizon: L; inferred from a MultiDiscrete action space or the env's FoRL wrapper,
+            required for a Box otherwise; an error when it disagrees with either.
+        lc: the Loss-Conditioning settings (λ, entropy heads); default: no LC (λ = 0).
+        lam, entropy_heads: LossConditioningSpec fields, as a shortcut for ``lc`` (the spec's
+            defaults fill in a field not given).
+        beta: β of eq. 9; default the env's ForecastSpec β (or ForecastSpec's default).
+    """
 
-    def __init__(self, policy, env, horizon: int | None = None, lam: float = 0.0, beta: float = 1.0,
-                 entropy_heads: str = "all", **kwargs):
-        self._init_forecast(horizon, lam, beta, entropy_heads, kwargs)
+    def __init__(self, policy, env, horizon: int | None = None, lc: LossConditioningSpec | None = None,
+                 beta: float | None = None, **kwargs):
+        lc_fields = {k: kwargs.pop(k) for k in ("lam", "entropy_heads") if k in kwargs}
+        if lc is not None and lc_fields:
+            raise TypeError(f"give either lc or its fields, not both (got lc and {sorted(lc_fields)})")
+        if lc is None:
+            lc = LossConditioningSpec(**lc_fields) if lc_fields else NO_LOSS_CONDITIONING
+        if not isinstance(lc, LossConditioningSpec):
+            raise TypeError(f"lc must be a LossConditioningSpec, got {type(lc).__name__}")
+        if isinstance(horizon, bool) or (horizon is not None and (not isinstance(horizon, (int, np.integer)) or horizon < 1)):
+            raise ValueError(f"horizon must be an integer ≥ 1, got {horizon!r}")
+        env_spec = _env_forecast_spec(env)
+        if beta is None:
+            beta = env_spec.beta if env_spec is not None else ForecastSpec.beta
+        if not (isinstance(beta, (int, float)) and 0 < beta <= 1):
+            raise ValueError(f"beta must be in (0, 1], got {beta!r}")
+        self.lam = lc.lam
+        self.entropy_heads = lc.entropy_heads
+        self.forecast_beta = float(beta)
+        self.horizon = None if horizon is None else int(horizon)
+        self._env_horizon = env_spec.horizon if env_spec is not None else None
+        self._default_buffer = "rollout_buffer_class" not in kwargs
+        kwargs.setdefault("rollout_buffer_kwargs", {})
         super().__init__(policy, env, **kwargs)
 
-    def _init_forecast(self, horizon: int | None, lam: float, beta: float, entropy_heads: str, kwargs: dict) -> None:
-        if not (lam >= 0 and np.isfinite(lam)):
-            raise ValueError(f"lam must be a finite number ≥ 0, got {lam!r}")
-        if not (0 < beta <= 1):
-            raise ValueError(f"beta must be in (0, 1], got {beta!r}")
-        if entropy_heads not in ENTROPY_HEADS:
-            raise ValueError(f"entropy_heads must be one of {ENTROPY_HEADS}, got {entropy_heads!r}")
-        self.entropy_heads = entropy_heads
-        self.lam = float(lam)
-        self.forecast_beta = float(beta)
-        self.horizon = horizon
-        kwargs.setdefault("rollout_buffer_class", ForecastRolloutBuffer)
-        kwargs.setdefault("rollout_buffer_kwargs", {})
+    @property
+    def loss_spec(self) -> LossConditioningSpec:
+        """The current LC settings as a LossConditioningSpec."""
+        return LossConditioningSpec(lam=self.lam, entropy_heads=self.entropy_heads)
 
     def _setup_model(self) -> None:
-        self.horizon = infer_horizon(self.action_space, self.horizon)
-        self.rollout_buffer_kwargs = {**(self.rollout_buffer_kwargs or {}), "horizon": self.horizon}
+        self.horizon = infer_horizon(self.action_space, self.horizon, getattr(self, "_env_horizon", None))
+        self.layout = ActionLayout.from_augmented(self.action_space, self.horizon)
+        if getattr(self, "_default_buffer", True):
+            dict_obs = isinstance(self.observation_space, spaces.Dict)
+            self.rollout_buffer_class = ForecastDictRolloutBuffer if dict_obs else ForecastRolloutBuffer
+        if issubclass(self.rollout_buffer_class, (ForecastRolloutBuffer, ForecastDictRolloutBuffer)):
+            self.rollout_buffer_kwargs = {**(self.rollout_buffer_kwargs or {}), "horizon": self.horizon}
         super()._setup_model()
 
     def _evaluate(self, rollout_data, actions):
         """(values, log_prob, entropy, distribution); the entropy bonus covers the heads that
         ``entropy_heads`` names (computed once, for those heads only)."""
-        executed = getattr(self, "entropy_heads", "all") == "executed"
+        executed = self.entropy_heads == "executed"
         if hasattr(self.policy, "evaluate_with_distribution"):
             return self.policy.evaluate_with_distribution(rollout_data.observations, actions,
-                                                          executed_horizon=self.horizon if executed else None)
+                                                          executed_layout=self.layout if executed else None)
         values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
         distribution = self.policy.get_distribution(rollout_data.observations)
         if executed:
-            entropy = executed_entropy(distribution, self.horizon)
+            entropy = executed_entropy(distribution, self.layout)
         return values, log_prob, entropy, distribution
 
     def _add_forecast_loss(self, loss: th.Tensor, rollout_data, distribution, stats: dict) -> th.Tensor:
         """Return ``loss + λ · L_forecast`` (eq. 10) for one minibatch; collect logging stats."""
         if not stats["entropy_executed"]:  # entropy of the executed head, logged from one minibatch
             with th.no_grad():
-                stats["entropy_executed"].append(executed_entropy(distribution, self.horizon).mean().item())
+                stats["entropy_executed"].append(executed_entropy(distribution, self.layout).mean().item())
         if self.lam == 0 or self.horizon == 1:
             return loss
         lc, per_k = forecast_loss(
-            distribution, rollout_data.forecast_targets, rollout_data.forecast_mask, self.horizon, self.forecast_beta
+            distribution, rollout_data.forecast_targets, rollout_data.forecast_mask, self.layout, self.forecast_beta
         )
         stats["forecast_loss"].append(lc.item())
         stats["per_k"].append(per_k)
@@ -118,71 +185,116 @@ def _new_stats() -> dict:
 
 
 class FoRLPPO(_ForecastLossMixin, PPO):
-    """PPO with FoRL's Loss Conditioning.
+    """PPO with FoRL's Loss Conditioning; arguments as :class:`_ForecastLossMixin` and SB3's PPO.
 
-    Args:
-        policy, env, **kwargs: as for SB3's ``PPO`` (``env`` has FoRL action spaces, e.g. a
-            :class:`~forl_ma.agents.vec_env.ParallelVecEnv` over a ``FoRLWrapper``).
-        horizon: L; inferred from a MultiDiscrete action space, required for a Box.
-        lam: λ ≥ 0, weight of the forecast loss (eq. 10); 0 gives plain PPO updates.
-        beta: β ∈ (0, 1], decay over forecast distance inside the loss (eq. 9).
-        entropy_heads: ``"all"`` (default) or ``"executed"``, the heads the entropy bonus covers.
+    ``FoRLPPO("MlpPolicy", venv, horizon=5, lc=LossConditioningSpec(lam=0.5))``; without ``lc``
+    (or ``lam``) the update is exactly SB3's.
     """
 
-    def train(self) -> None:
-        self.policy.set_training_mode(True)
-        self._update_learning_rate(self.policy.optimizer)
-        clip_range = self.clip_range(self._current_progress_remaining)
-        if self.clip_range_vf is not None:
-            clip_range_vf = self.clip_range_vf(self._current_progress_remaining)
+    policy_aliases = {**PPO.policy_aliases, **FORL_POLICY_ALIASES}
 
-        entropy_losses, pg_losses, value_losses, clip_fractions = [], [], [], []
-        stats = _new_stats()  # FoRL
+    def train(self) -> None:
+        """
+        Update policy using the currently gathered rollout buffer.
+        """
+        # Switch to train mode (this affects batch norm / dropout)
+        self.policy.set_training_mode(True)
+        # Update optimizer learning rate
+        self._update_learning_rate(self.policy.optimizer)
+        # Compute current clip range
+        clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
+        # Optional: clip range for the value function
+        if self.clip_range_vf is not None:
+            clip_range_vf = self.clip_range_vf(self._current_progress_remaining)  # type: ignore[operator]
+
+        entropy_losses = []
+        pg_losses, value_losses = [], []
+        clip_fractions = []
+        # --- FoRL: per-update forecast statistics ---
+        stats = _new_stats()
+        # --- end FoRL ---
+
         continue_training = True
+        # train for n_epochs epochs
         for epoch in range(self.n_epochs):
             approx_kl_divs = []
+            # Do a complete pass on the rollout buffer
             for rollout_data in self.rollout_buffer.get(self.batch_size):
                 actions = rollout_data.actions
-                values, log_prob, entropy, distribution = self._evaluate(rollout_data, actions)  # FoRL
+                if isinstance(self.action_space, spaces.Discrete):
+                    # Convert discrete action from float to long
+                    actions = rollout_data.actions.long().flatten()
+
+                # --- FoRL: one forward pass also gives the distribution (eq. 10) and the entropy_heads entropy; replaces the SB3 line below ---
+                values, log_prob, entropy, distribution = self._evaluate(rollout_data, actions)
+                # --- end FoRL ---
+                # SB3: values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
                 values = values.flatten()
+                # Normalize advantage
                 advantages = rollout_data.advantages
+                # Normalization does not make sense if mini batchsize == 1, see GH issue #325
                 if self.normalize_advantage and len(advantages) > 1:
                     advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
 
+                # ratio between old and new policy, should be one at the first iteration
                 ratio = th.exp(log_prob - rollout_data.old_log_prob)
+
+                # clipped surrogate loss
                 policy_loss_1 = advantages * ratio
                 policy_loss_2 = advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)
                 policy_loss = -th.min(policy_loss_1, policy_loss_2).mean()
+
+                # Logging
                 pg_losses.append(policy_loss.item())
-                clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
+                clip_fraction = th.mean((th.abs(ratio - 1) > clip_range).float()).item()
+                clip_fractions.append(clip_fraction)
 
                 if self.clip_range_vf is None:
+                    # No clipping
                     values_pred = values
                 else:
+                    # Clip the difference between old and new value
+                    # NOTE: this depends on the reward scaling
                     values_pred = rollout_data.old_values + th.clamp(
                         values - rollout_data.old_values, -clip_range_vf, clip_range_vf
                     )
+                # Value loss using the TD(gae_lambda) target
                 value_loss = F.mse_loss(rollout_data.returns, values_pred)
                 value_losses.append(value_loss.item())
 
-                entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
+                # Entropy loss favor exploration
+                if entropy is None:
+                    # Approximate entropy when no analytical form
+                    entropy_loss = -th.mean(-log_prob)
+                else:
+                    entropy_loss = -th.mean(entropy)
+
                 entropy_losses.append(entropy_loss.item())
 
                 loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
-                loss = self._add_forecast_loss(loss, rollout_data, distribution, stats)  # FoRL: eq. 10
+                # --- FoRL: + λ · L_forecast (eq. 10) ---
+                loss = self._add_forecast_loss(loss, rollout_data, distribution, stats)
+                # --- end FoRL ---
 
+                # Calculate approximate form of reverse KL Divergence for early stopping
+                # see issue #417: https://github.com/DLR-RM/stable-baselines3/issues/417
+                # and discussion in PR #419: https://github.com/DLR-RM/stable-baselines3/pull/419
+                # and Schulman blog: http://joschu.net/blog/kl-approx.html
                 with th.no_grad():
                     log_ratio = log_prob - rollout_data.old_log_prob
                     approx_kl_div = th.mean((th.exp(log_ratio) - 1) - log_ratio).cpu().numpy()
                     approx_kl_divs.append(approx_kl_div)
+
                 if self.target_kl is not None and approx_kl_div > 1.5 * self.target_kl:
                     continue_training = False
                     if self.verbose >= 1:
                         print(f"Early stopping at step {epoch} due to reaching max kl: {approx_kl_div:.2f}")
                     break
 
+                # Optimization step
                 self.policy.optimizer.zero_grad()
                 loss.backward()
+                # Clip grad norm
                 th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
                 self.policy.optimizer.step()
 
@@ -191,6 +303,8 @@ class FoRLPPO(_ForecastLossMixin, PPO):
                 break
 
         explained_var = explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())
+
+        # Logs
         self.logger.record("train/entropy_loss", np.mean(entropy_losses))
         self.logger.record("train/policy_gradient_loss", np.mean(pg_losses))
         self.logger.record("train/value_loss", np.mean(value_losses))
@@ -200,37 +314,82 @@ class FoRLPPO(_ForecastLossMixin, PPO):
         self.logger.record("train/explained_variance", explained_var)
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/clip_range", clip_range)
         if self.clip_range_vf is not None:
             self.logger.record("train/clip_range_vf", clip_range_vf)
+
+        # --- FoRL: forecast-loss and executed-head entropy logs ---
         self._log_forecast(stats)
+        # --- end FoRL ---
 
 
 class FoRLA2C(_ForecastLossMixin, A2C):
     """A2C with FoRL's Loss Conditioning (paper appendix E); arguments as :class:`FoRLPPO`."""
 
+    policy_aliases = {**A2C.policy_aliases, **FORL_POLICY_ALIASES}
+
     def train(self) -> None:
+        """
+        Update policy using the currently gathered
+        rollout buffer (one gradient step over whole data).
+        """
+        # Switch to train mode (this affects batch norm / dropout)
         self.policy.set_training_mode(True)
+
+        # Update optimizer learning rate
         self._update_learning_rate(self.policy.optimizer)
-        stats = _new_stats()  # FoRL
+        # --- FoRL: per-update forecast statistics ---
+        stats = _new_stats()
+        # --- end FoRL ---
+
+        # This will only loop once (get all data in one go)
         for rollout_data in self.rollout_buffer.get(batch_size=None):
-            values, log_prob, entropy, distribution = self._evaluate(rollout_data, rollout_data.actions)  # FoRL
+            actions = rollout_data.actions
+            if isinstance(self.action_space, spaces.Discrete):
+                # Convert discrete action from float to long
+                actions = actions.long().flatten()
+
+            # --- FoRL: one forward pass also gives the distribution (eq. 10) and the entropy_heads entropy; replaces the SB3 line below ---
+            values, log_prob, entropy, distribution = self._evaluate(rollout_data, actions)
+            # --- end FoRL ---
+            # SB3: values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
             values = values.flatten()
+
+            # Normalize advantage (not present in the original implementation)
             advantages = rollout_data.advantages
             if self.normalize_advantage:
                 advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+
+            # Policy gradient loss
             policy_loss = -(advantages * log_prob).mean()
+
+            # Value loss using the TD(gae_lambda) target
             value_loss = F.mse_loss(rollout_data.returns, values)
-            entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
+
+            # Entropy loss favor exploration
+            if entropy is None:
+                # Approximate entropy when no analytical form
+                entropy_loss = -th.mean(-log_prob)
+            else:
+                entropy_loss = -th.mean(entropy)
+
             loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
-            loss = self._add_forecast_loss(loss, rollout_data, distribution, stats)  # FoRL: eq. 10
+            # --- FoRL: + λ · L_forecast (eq. 10) ---
+            loss = self._add_forecast_loss(loss, rollout_data, distribution, stats)
+            # --- end FoRL ---
+
+            # Optimization step
             self.policy.optimizer.zero_grad()
             loss.backward()
+
+            # Clip grad norm
             th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
             self.policy.optimizer.step()
 
         explained_var = explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())
+
         self._n_updates += 1
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/explained_variance", explained_var)
@@ -239,4 +398,7 @@ class FoRLA2C(_ForecastLossMixin, A2C):
         self.logger.record("train/value_loss", value_loss.item())
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+
+        # --- FoRL: forecast-loss and executed-head entropy logs ---
         self._log_forecast(stats)
+        # --- end FoRL ---

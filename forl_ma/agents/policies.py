@@ -14,7 +14,11 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.distributions import MultiCategoricalDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import CombinedExtractor, NatureCNN
 from torch.distributions import Categorical
+
+from forl_ma.agents.loss_conditioning import executed_entropy
+from forl_ma.forl.layout import ActionLayout
 
 
 class UniformMultiCategoricalDistribution(MultiCategoricalDistribution):
@@ -62,11 +66,14 @@ class FoRLActorCriticPolicy(ActorCriticPolicy):
             self.action_dist = UniformMultiCategoricalDistribution(int(space.nvec[0]), len(space.nvec))
         super()._build(lr_schedule)
 
-    def evaluate_with_distribution(self, obs: th.Tensor, actions: th.Tensor, executed_horizon: int | None = None):
+    def evaluate_with_distribution(self, obs: th.Tensor, actions: th.Tensor, executed_layout: ActionLayout | None = None):
         """``evaluate_actions`` that also returns the distribution (one forward pass for PPO + LC).
 
-        ``executed_horizon``: None gives the joint entropy of all heads (SB3's); L gives the
-        executed head's only (:func:`~forl_ma.agents.loss_conditioning.executed_entropy`).
+        Args:
+            obs: observation batch; actions: augmented action batch (B, L) or (B, L·d).
+            executed_layout: None gives the joint entropy of all heads (SB3's); the agent's
+                layout gives the executed head's only
+                (:func:`~forl_ma.agents.loss_conditioning.executed_entropy`).
 
         Returns:
             values (B, 1), log_prob (B,), entropy (B,), distribution.
@@ -81,8 +88,29 @@ class FoRLActorCriticPolicy(ActorCriticPolicy):
         distribution = self._get_action_dist_from_latent(latent_pi)
         log_prob = distribution.log_prob(actions)
         values = self.value_net(latent_vf)
-        if executed_horizon is not None:
-            from forl_ma.agents.loss_conditioning import executed_entropy
-
-            return values, log_prob, executed_entropy(distribution, executed_horizon), distribution
+        if executed_layout is not None:
+            return values, log_prob, executed_entropy(distribution, executed_layout), distribution
         return values, log_prob, distribution.entropy(), distribution
+
+
+class FoRLActorCriticCnnPolicy(FoRLActorCriticPolicy):
+    """:class:`FoRLActorCriticPolicy` on SB3's NatureCNN (image observations), as SB3's CnnPolicy."""
+
+    def __init__(self, *args, features_extractor_class=NatureCNN, **kwargs):
+        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+
+
+class FoRLMultiInputPolicy(FoRLActorCriticPolicy):
+    """:class:`FoRLActorCriticPolicy` on SB3's CombinedExtractor (Dict observations, e.g. the
+    wrapper's ``obs_layout="dict"``), as SB3's MultiInputPolicy."""
+
+    def __init__(self, *args, features_extractor_class=CombinedExtractor, **kwargs):
+        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+
+
+#: SB3 policy names → the FoRL policies (batched L-head output), for the trainers' policy_aliases
+FORL_POLICY_ALIASES = {
+    "MlpPolicy": FoRLActorCriticPolicy,
+    "CnnPolicy": FoRLActorCriticCnnPolicy,
+    "MultiInputPolicy": FoRLMultiInputPolicy,
+}

@@ -21,6 +21,8 @@ import time
 
 import numpy as np
 
+from forl_ma.forl import Announcement, ForecastStats
+
 #: the light of ``intersection_v0``
 TLS = "A0"
 #: GLOSA settings of the table: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s
@@ -110,7 +112,7 @@ def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int,
             if recorder is not None and ep == 1:
                 raw.remove_step_listener(recorder)  # record the first episode only
             obs, infos = top.reset(seed=eval_seed + ep)
-            hits, n_hits = 0.0, 0
+            forecast_stats = ForecastStats()
             t0 = time.time()
             while top.agents:
                 if base is not None and base.startswith("plan"):  # announce the plan's next L decisions
@@ -120,24 +122,20 @@ def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int,
                     act = infos[TLS]["green_phase"]  # ignored: SUMO runs the light
                 else:
                     batch = np.asarray(obs[TLS])[None]
+                    probs = None
                     if publish_probs:  # also the policy's probability of each announced action
                         acts, probs = predict_with_probabilities(model, batch)
-                        if probs is not None:
-                            top.set_forecast_probabilities(TLS, probs[0])
                     else:
                         acts = model.predict(batch, deterministic=True)[0]
-                    act = acts[0]
+                    act = acts[0] if probs is None else Announcement(acts[0], probs[0])
                 obs, _, _, _, infos = top.step({TLS: act})
-                h = infos[TLS].get("forecast_hits", {})
-                if L in h:
-                    hits += float(h[L])
-                    n_hits += 1
+                forecast_stats.add({h: v for h, v in infos[TLS].get("forecast_hits", {}).items() if h == L})
             m = dict(raw.episode_metrics)
             rec = {"row": row, "train_seed": train_seed, "episode": ep, "env_seed": eval_seed + ep,
                    "mean_waiting_time_s": m["mean_waiting_time_s"], "total_co2_kg": m["total_co2_kg"],
                    "stops_per_vehicle": m["stops_per_vehicle"], "mean_travel_time_s": m["mean_travel_time_s"],
                    "mean_time_loss_s": m["mean_time_loss_s"], "vehicles": m["vehicles"],
-                   "throughput": m["throughput"], "IF_L": hits / n_hits if n_hits else float("nan"),
+                   "throughput": m["throughput"], "IF_L": forecast_stats.rates().get(L, float("nan")),
                    "L": L if base not in (None, "ppo") else None, "wall_s": round(time.time() - t0, 2)}
             if system is not None:
                 em = system.episode_metrics()

@@ -12,12 +12,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 #: heads that SB3's entropy bonus covers: all L heads (SB3's joint entropy) or A_t's head only
 ENTROPY_HEADS = ("all", "executed")
 
 
 def _finite(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name} must be a number, got {type(value).__name__} {value!r}")
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value!r}")
@@ -42,8 +44,9 @@ class ForecastSpec:
     feedback: bool = True
 
     def __post_init__(self) -> None:
-        if isinstance(self.horizon, bool) or not isinstance(self.horizon, int) or self.horizon < 1:
+        if isinstance(self.horizon, bool) or not isinstance(self.horizon, (int, np.integer)) or self.horizon < 1:
             raise ValueError(f"horizon must be an integer ≥ 1, got {self.horizon!r}")
+        object.__setattr__(self, "horizon", int(self.horizon))
         kappa, beta = _finite("kappa", self.kappa), _finite("beta", self.beta)
         if kappa < 0:
             raise ValueError(f"kappa must be ≥ 0, got {kappa!r}")

@@ -12,12 +12,13 @@ and, when there is no progress bar, prints one line with steps/s.
 from __future__ import annotations
 
 import time
-from collections import defaultdict, deque
+from collections import deque
 from pathlib import Path
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from forl_ma.forl.outcomes import ForecastStats
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 
@@ -50,9 +51,7 @@ class ForecastMetricsCallback(BaseCallback):
         self._reset_window()
 
     def _reset_window(self) -> None:
-        self._hits: dict[int, float] = defaultdict(float)
-        self._counts: dict[int, int] = defaultdict(int)
-        self._continuous = False
+        self._forecast = ForecastStats()
         self._rollout_t0 = time.time()
         self._rollout_steps0 = self.num_timesteps
 
@@ -67,14 +66,7 @@ class ForecastMetricsCallback(BaseCallback):
                 continue
             self._ep_env[i] += info.get("r_env", rewards[i])
             self._ep_pred[i] += info.get("r_pred", 0.0)
-            outcomes = info.get("forecast_hits")
-            if outcomes is None and "forecast_errors" in info:
-                outcomes = info["forecast_errors"]
-                self._continuous = True
-            if outcomes:
-                for h, v in outcomes.items():
-                    self._hits[h] += float(v)
-                    self._counts[h] += 1
+            self._forecast.add_info(info)
             if "episode" in info:
                 self._done_env.append(self._ep_env[i])
                 self._done_pred.append(self._ep_pred[i])
@@ -96,9 +88,8 @@ class ForecastMetricsCallback(BaseCallback):
             row["ep_r_env"] = float(np.mean(self._done_env))
             row["ep_r_pred"] = float(np.mean(self._done_pred))
             row["ep_len"] = float(np.mean(self._done_len))
-        prefix = "ERR" if self._continuous else "IF"
-        for h in sorted(self._counts):
-            row[f"{prefix}_{h}"] = self._hits[h] / self._counts[h]
+        for h, rate in self._forecast.rates().items():
+            row[f"{self._forecast.prefix}_{h}"] = rate
         train_values = self.model.logger.name_to_value
         for key in ("train/entropy_executed", "train/entropy_loss", "train/forecast_loss"):
             if key in train_values:

@@ -13,6 +13,8 @@ from typing import Any, Callable
 import numpy as np
 from pettingzoo import ParallelEnv
 
+from forl_ma.forl import Announcement, ForecastStats
+
 
 def _categorical_distribution(model: Any, obs_batch: np.ndarray):
     """The policy's distribution for ``obs_batch`` if it has categorical heads, else None."""
@@ -38,15 +40,6 @@ def _chosen_probabilities(dist, actions: np.ndarray) -> np.ndarray:
         probs = th.softmax(forecast_logits(dist, actions.shape[1]), dim=-1)  # (B, L, n)
         chosen = th.as_tensor(actions, dtype=th.long).unsqueeze(-1)
         return probs.gather(-1, chosen).squeeze(-1).cpu().numpy()
-
-
-def announced_probabilities(model: Any, obs_batch: np.ndarray, actions: np.ndarray) -> np.ndarray | None:
-    """The policy's probability of each announced discrete action, shape (B, L); None when the
-    model has no categorical heads (continuous actions, scripted controllers)."""
-    if actions.ndim != 2:
-        return None
-    dist = _categorical_distribution(model, obs_batch)
-    return None if dist is None else _chosen_probabilities(dist, actions)
 
 
 def predict_with_probabilities(model: Any, obs_batch: np.ndarray, deterministic: bool = True):
@@ -90,9 +83,7 @@ def evaluate_policy(
     env = env_fn()
     controllers = None if hasattr(model, "predict") else model(env)
     returns, lengths, metrics = [], [], []
-    hits: dict[int, float] = defaultdict(float)
-    counts: dict[int, int] = defaultdict(int)
-    continuous = False
+    stats = ForecastStats()
     try:
         for ep in range(episodes):
             obs, infos = env.reset(seed=seed + ep)
@@ -107,16 +98,16 @@ def evaluate_policy(
                     actions = [controllers[a].act(obs[a], infos.get(a, {})) for a in agents]
                 else:
                     batch = np.stack([np.asarray(obs[a]) for a in agents])
-                    if hasattr(env, "set_forecast_probabilities") and getattr(env, "channel", None) is not None:
+                    if hasattr(env, "forl_agents") and getattr(env, "channel", None) is not None:
                         actions, probs = predict_with_probabilities(model, batch, deterministic)
-                        for i, a in enumerate(agents):
-                            if probs is not None and a in env.forl_agents:
-                                env.set_forecast_probabilities(a, probs[i])
+                        if probs is not None:  # the probabilities travel with the announced actions
+                            actions = [Announcement(actions[i], probs[i]) if a in env.forl_agents else actions[i]
+                                       for i, a in enumerate(agents)]
                     else:
                         actions, _ = model.predict(batch, deterministic=deterministic)
                 obs, rewards, _, _, infos = env.step({a: actions[i] for i, a in enumerate(agents)})
                 steps += 1
-                continuous |= _accumulate(agents, infos, rewards, ep_ret, hits, counts)
+                _accumulate(agents, infos, rewards, ep_ret, stats)
                 last_infos = infos
             returns.append(float(np.mean(list(ep_ret.values()))))
             lengths.append(steps)
@@ -133,23 +124,16 @@ def evaluate_policy(
         "r_env_std": float(np.std(returns)),
         "r_env_per_episode": returns,
         "episode_length_mean": float(np.mean(lengths)),
-        ("ERR" if continuous else "IF"): {int(h): hits[h] / counts[h] for h in sorted(counts)},
+        stats.prefix: stats.rates(),
     }
     if metrics:
         result["episode_metrics"] = metrics
     return result
 
 
-def _accumulate(agents, infos, rewards, ep_ret, hits, counts) -> bool:
-    """Add one step's r_env and IF outcomes; return True if the outcomes were continuous errors."""
-    continuous = False
+def _accumulate(agents, infos, rewards, ep_ret, stats: ForecastStats) -> None:
+    """Add one step's r_env and IF outcomes."""
     for a in agents:
         info = infos.get(a, {})
         ep_ret[a] += float(info.get("r_env", rewards.get(a, 0.0)))
-        outcomes = info.get("forecast_hits")
-        if outcomes is None and "forecast_errors" in info:
-            outcomes, continuous = info["forecast_errors"], True
-        for h, v in (outcomes or {}).items():
-            hits[h] += float(v)
-            counts[h] += 1
-    return continuous
+        stats.add_info(info)
