@@ -112,7 +112,7 @@ def _forl_cycle_policy(L, wrong_last=False, n=4):
 
 def test_record_forl_agent_announcements_feedback_and_if():
     from forl_ma.forl import FoRLWrapper
-    from forl_ma.forl.layout import PrimitiveAction, encode_feedback
+    from forl_ma.forl.layout import ActionLayout
 
     L = 3
     env = FoRLWrapper(ClockEnv(T=12), horizon=L, kappa=0.1)
@@ -123,9 +123,9 @@ def test_record_forl_agent_announcements_feedback_and_if():
     assert np.array_equal(data.actions, data.forecasts[:, 0])
     assert np.allclose(data.forecast_probs, 1.0)
     assert data.probs.shape == (50, 4)
-    prim = PrimitiveAction.of(ClockEnv().action_space("agent_0"))
+    layout = ActionLayout(ClockEnv().action_space("agent_0"), L)
     for i in range(1, 50):
-        fb = encode_feedback(data.forecasts[i - 1, 1:] if data.t[i] > 0 else None, prim, L)
+        fb = layout.encode_feedback(data.forecasts[i - 1, 1:] if data.t[i] > 0 else None)
         assert np.array_equal(data.policy_obs[i, 3:], fb)
     for h in (1, 2, 3):
         assert internal_forecast(data.forecasts, data.actions, data.episode, h) == pytest.approx(1.0)

@@ -178,7 +178,7 @@ def test_cli_finetune_continues_from_a_run(tmp_path):
 
 def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path):
     from forl_ma.forl import FoRLWrapper
-    from forl_ma.runs.evaluation import announced_probabilities, predict_with_probabilities
+    from forl_ma.runs.evaluation import predict_with_probabilities
     from forl_ma.envs import make_parallel_env
 
     cfg = TrainConfig(method="rc", horizon=3, timesteps=128, n_envs=1, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=1))
@@ -193,16 +193,16 @@ def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path
     env_fn = lambda: FoRLWrapper(make_parallel_env("lunarlander_v0"), horizon=3, channel=Recorder())
     evaluate_policy(model, env_fn, episodes=1)
     assert published and all(m.probabilities is not None and m.probabilities.shape == (3,) for m in published)
-    obs = np.zeros((2, 8 + 2 * 4), np.float32)
-    acts, _ = model.predict(obs, deterministic=True)
-    probs = announced_probabilities(model, obs, acts)
-    assert probs.shape == (2, 3) and np.all(probs >= 0.25 - 1e-6)  # the mode of 4 choices has p ≥ 1/4
-    # one forward pass gives the same actions and probabilities as predict + announced_probabilities
+    # one forward pass gives predict's actions and each announced action's probability under the policy
     obs = np.random.default_rng(1).normal(size=(5, 8 + 2 * 4)).astype(np.float32)
     acts, _ = model.predict(obs, deterministic=True)
     both_acts, both_probs = predict_with_probabilities(model, obs)
     np.testing.assert_array_equal(both_acts, acts)
-    np.testing.assert_allclose(both_probs, announced_probabilities(model, obs, acts))
+    with th.no_grad():
+        heads = model.policy.get_distribution(model.policy.obs_to_tensor(obs)[0]).distribution
+    expected = np.stack([heads[k].probs.numpy()[np.arange(5), acts[:, k]] for k in range(3)], axis=1)
+    np.testing.assert_allclose(both_probs, expected, rtol=1e-5)
+    assert np.all(both_probs >= 0.25 - 1e-6)  # the mode of 4 choices has p ≥ 1/4
 
 
 def test_evaluate_policy_runs_scripted_controllers_with_their_infos():

@@ -17,49 +17,16 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ActionSpec", "AgentTrajectories", "ProbeDataset", "save_dataset", "load_dataset", "history_index"]
+from forl_ma.forl.layout import PrimitiveAction
+
+__all__ = ["ActionSpec", "PrimitiveAction", "AgentTrajectories", "ProbeDataset", "save_dataset", "load_dataset", "history_index"]
 
 SPLITS = ("train", "val", "test")
 
 
-@dataclass(frozen=True)
-class ActionSpec:
-    """The agent's *primitive* action space (not the FoRL-augmented one).
-
-    ``kind`` is ``"discrete"`` (``n`` actions) or ``"continuous"`` (``dim`` components with
-    bounds ``low``/``high``)."""
-
-    kind: str
-    n: int = 0
-    dim: int = 0
-    low: tuple = ()
-    high: tuple = ()
-
-    @property
-    def discrete(self) -> bool:
-        return self.kind == "discrete"
-
-    def to_json(self) -> dict:
-        return {"kind": self.kind, "n": self.n, "dim": self.dim, "low": list(self.low), "high": list(self.high)}
-
-    @staticmethod
-    def from_json(d: dict) -> "ActionSpec":
-        return ActionSpec(d["kind"], int(d.get("n", 0)), int(d.get("dim", 0)), tuple(d.get("low", ())), tuple(d.get("high", ())))
-
-    @staticmethod
-    def from_space(space) -> "ActionSpec":
-        from gymnasium import spaces
-
-        if isinstance(space, spaces.Discrete):
-            return ActionSpec("discrete", n=int(space.n))
-        if isinstance(space, spaces.Box):
-            return ActionSpec(
-                "continuous",
-                dim=int(np.prod(space.shape)),
-                low=tuple(float(x) for x in np.ravel(space.low)),
-                high=tuple(float(x) for x in np.ravel(space.high)),
-            )
-        raise TypeError(f"unsupported action space for probes: {space!r}")
+#: the agent's *primitive* action space as the probes store it in the manifest
+#: (``{"kind", "n", "dim", "low", "high"}``): the same concept as the FoRL layout's
+ActionSpec = PrimitiveAction
 
 
 @dataclass

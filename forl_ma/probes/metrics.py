@@ -19,6 +19,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from forl_ma.forl.outcomes import IFWindow
+
 __all__ = [
     "acc_seq",
     "err_seq",
@@ -156,7 +158,9 @@ def future_windows(values: np.ndarray, starts: np.ndarray, h: int) -> np.ndarray
 def internal_forecast(forecasts, actions, episode, h: int) -> float:
     """IF(h): share of steps t whose announced sequence (A_t, Â_{t+1}, ..., Â_{t+h-1}) equals
     the executed (A_t, ..., A_{t+h-1}) (discrete), or Err_seq(h) of the announcements
-    (continuous, float forecasts). Defined for h ≤ L.
+    (continuous, float forecasts). Defined for h ≤ L. The window rule is the one the FoRL
+    wrapper's ledger applies online (:class:`forl_ma.forl.outcomes.IFWindow`); element 0 is the
+    executed action by definition.
 
     :param forecasts: (N, L) discrete or (N, L, d) continuous; row t is what was announced at t
         (element 0 = executed A_t, element k = forecast for t+k).
@@ -176,11 +180,8 @@ def internal_forecast(forecasts, actions, episode, h: int) -> float:
     if h > L:
         raise ValueError(f"IF(h) is defined for h <= L; got h={h} with announcements of length L={L}")
     starts = valid_starts(episode, h)
-    pred = f[starts, :h]
-    act = future_windows(a, starts, h)
-    if np.issubdtype(f.dtype, np.integer):
-        return acc_seq(pred, act)
-    return err_seq(pred, act)
+    window = IFWindow(discrete=bool(np.issubdtype(f.dtype, np.integer)))
+    return float(np.mean(window.over(f[starts, :h], future_windows(a, starts, h))))
 
 
 def variable_length_forecast(

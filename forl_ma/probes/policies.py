@@ -15,8 +15,20 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from gymnasium import spaces
 
-__all__ = ["PolicyOutput", "ProbePolicy", "SB3Policy", "CallablePolicy", "ControllerPolicy", "as_probe_policy"]
+__all__ = [
+    "PolicyOutput", "ProbePolicy", "SB3Policy", "CallablePolicy", "ControllerPolicy", "as_probe_policy",
+    "stack_observations",
+]
+
+
+def stack_observations(observations: list) -> np.ndarray | dict[str, np.ndarray]:
+    """A batch of single observations in their own shape: arrays → (B, *shape) float32;
+    Dict observations → {key: (B, *shape)}."""
+    if observations and isinstance(observations[0], dict):
+        return {k: np.stack([np.asarray(o[k], dtype=np.float32) for o in observations]) for k in observations[0]}
+    return np.stack([np.asarray(o, dtype=np.float32) for o in observations])
 
 
 @dataclass
@@ -50,7 +62,8 @@ class ProbePolicy:
         """Called at every episode start (scripted controllers reset their clock here)."""
 
     def act(self, obs: np.ndarray, infos: list[dict] | None = None) -> PolicyOutput:  # pragma: no cover
-        """``obs``: (B, d) batch; ``infos``: the env's info dict of each row's agent from the
+        """``obs``: a batch, (B, *shape) as the env gives it or flattened (B, d) (WMU and Q
+        query flat observations); ``infos``: the env's info dict of each row's agent from the
         previous reset/step (recording passes them; WMU and Q do not)."""
         raise NotImplementedError
 
@@ -77,7 +90,6 @@ class SB3Policy(ProbePolicy):
         self.policy.set_training_mode(False)
 
     def act(self, obs: np.ndarray, infos: list[dict] | None = None) -> PolicyOutput:
-        from gymnasium import spaces
         from stable_baselines3.common.distributions import (
             CategoricalDistribution,
             DiagGaussianDistribution,
@@ -86,7 +98,7 @@ class SB3Policy(ProbePolicy):
 
         th = self._torch
         pol = self.policy
-        obs = np.asarray(obs, dtype=np.float32)
+        obs = _as_policy_input(pol.observation_space, obs)
         with th.no_grad():
             obs_t, _ = pol.obs_to_tensor(obs)
             feats = pol.extract_features(obs_t, pol.pi_features_extractor)
@@ -115,6 +127,27 @@ class SB3Policy(ProbePolicy):
         else:
             actions = actions.astype(np.int64)
         return PolicyOutput(actions=actions, probs=probs, mean=mean, hidden=hidden)
+
+
+def _as_policy_input(space, obs) -> np.ndarray | dict[str, np.ndarray]:
+    """A batch in the shape the policy was trained on: flat rows (B, d) are reshaped to
+    (B, *space.shape); for a Dict space with ``"obs"`` and ``"forecast_feedback"`` (the FoRL
+    wrapper's ``obs_layout="dict"``) the flat row is the env observation ⊕ feedback; any other
+    Dict space is unflattened row by row (gymnasium's order)."""
+    if isinstance(obs, dict):
+        return {k: np.asarray(v, dtype=np.float32) for k, v in obs.items()}
+    obs = np.asarray(obs, dtype=np.float32)
+    if isinstance(space, spaces.Dict):
+        if set(space.spaces) == {"obs", "forecast_feedback"}:
+            inner = space["obs"]
+            d = int(spaces.flatdim(inner))
+            return {"obs": obs[:, :d].reshape(len(obs), *inner.shape), "forecast_feedback": obs[:, d:]}
+        rows = [spaces.unflatten(space, row) for row in obs]
+        return {k: np.stack([np.asarray(r[k], dtype=np.float32) for r in rows]) for k in space.spaces}
+    shape = tuple(getattr(space, "shape", None) or ())
+    if shape and obs.shape[1:] != shape and obs[0].size == int(np.prod(shape)):
+        return obs.reshape(len(obs), *shape)
+    return obs
 
 
 class CallablePolicy(ProbePolicy):

@@ -20,8 +20,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from forl_ma.probes.dataset import ActionSpec, AgentTrajectories, ProbeDataset
-from forl_ma.probes.policies import PolicyOutput, ProbePolicy, as_probe_policy
+from forl_ma.forl.layout import PrimitiveAction
+from forl_ma.probes.dataset import AgentTrajectories, ProbeDataset
+from forl_ma.probes.policies import PolicyOutput, ProbePolicy, as_probe_policy, stack_observations
 
 __all__ = ["find_forl_wrapper", "record_split", "record_dataset", "SPLIT_SEED_OFFSETS"]
 
@@ -46,6 +47,13 @@ def _primitive_space(env, agent):
     if w is not None and agent in w.forl_agents:
         return w.primitive_action_space(agent)
     return env.action_space(agent)
+
+
+def _flat(obs) -> np.ndarray:
+    """An env observation as the flat float32 vector that datasets store."""
+    if isinstance(obs, dict):
+        return np.concatenate([np.asarray(obs[k], dtype=np.float32).reshape(-1) for k in sorted(obs)])
+    return np.asarray(obs, dtype=np.float32).reshape(-1)
 
 
 class _Buffers:
@@ -103,7 +111,7 @@ def record_split(
         raise KeyError(f"no policy for agents {missing}; policies given for {sorted(pols)}")
     wrapper = find_forl_wrapper(env)
     forl = set(wrapper.forl_agents) if wrapper is not None else set()
-    specs = {a: ActionSpec.from_space(_primitive_space(env, a)) for a in env.possible_agents}
+    specs = {a: PrimitiveAction.of(_primitive_space(env, a), a) for a in env.possible_agents}
     bufs = {a: _Buffers() for a in env.possible_agents}
 
     from tqdm.auto import tqdm
@@ -129,7 +137,7 @@ def record_split(
                 groups.setdefault(id(pols[a]), []).append(a)
             outs: dict[str, tuple[PolicyOutput, int]] = {}
             for _, agents in groups.items():
-                batch = np.stack([np.asarray(obs[a], dtype=np.float32).reshape(-1) for a in agents])
+                batch = stack_observations([obs[a] for a in agents])  # each policy sees its own shapes
                 out = pols[agents[0]].act(batch, infos=[dict((last_infos or {}).get(a, {})) for a in agents])
                 for j, a in enumerate(agents):
                     outs[a] = (out, j)
@@ -141,27 +149,22 @@ def record_split(
             for a in live:
                 out, j = outs[a]
                 spec = specs[a]
-                raw = np.asarray(obs[a], dtype=np.float32).reshape(-1)
                 act = np.asarray(out.actions[j])
                 forecast = fprobs = None
                 if a in forl:
-                    env_obs, _fb = wrapper.split_observation(a, obs[a])
+                    env_obs, fb = wrapper.split_observation(a, obs[a])
                     env_obs = np.asarray(env_obs, dtype=np.float32).reshape(-1)
-                    policy_obs = raw
+                    policy_obs = np.concatenate([env_obs, np.asarray(fb, dtype=np.float32).reshape(-1)])
                     info = infos.get(a, {}) if infos else {}
+                    layout = wrapper.layout(a)
                     forecast = info.get("forecast")
-                    L = wrapper.horizon
                     if forecast is None:
-                        forecast = act.reshape(L, -1) if not spec.discrete else act.reshape(L)
-                    forecast = np.asarray(forecast)
-                    if spec.discrete:
-                        forecast = forecast.astype(np.int64).reshape(L)
-                        executed = np.int64(forecast[0])
-                    else:
-                        forecast = forecast.astype(np.float32).reshape(L, spec.dim)
-                        executed = forecast[0].copy()
+                        forecast = layout.elements(act.reshape(-1))
+                    dtype = np.int64 if spec.discrete else np.float32
+                    forecast = layout.elements(np.asarray(forecast, dtype=dtype).reshape(-1))  # (L,) or (L, d)
+                    executed = np.asarray(layout.executed(forecast)).copy()
                 else:
-                    env_obs, policy_obs = raw, None
+                    env_obs, policy_obs = _flat(obs[a]), None
                     executed = np.int64(act) if spec.discrete else act.astype(np.float32).reshape(spec.dim)
                 probs = mean = None
                 if out.probs is not None:
@@ -218,7 +221,7 @@ def record_dataset(
     """Record train/val/test splits (defaults 100k/50k/50k env steps, DESIGN.md) with the
     policies acting deterministically (mode) unless ``deterministic=False``."""
     wrapper = find_forl_wrapper(env)
-    specs = {a: ActionSpec.from_space(_primitive_space(env, a)) for a in env.possible_agents}
+    specs = {a: PrimitiveAction.of(_primitive_space(env, a), a) for a in env.possible_agents}
     splits = {}
     timing = {}
     for name, n in (("train", n_train), ("val", n_val), ("test", n_test)):

@@ -32,14 +32,15 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from forl_ma.probes.dataset import ActionSpec, AgentTrajectories, history_index
+from forl_ma.forl.layout import PrimitiveAction
+from forl_ma.probes.dataset import AgentTrajectories, history_index
 from forl_ma.probes.metrics import acc_seq, err_seq, future_windows, valid_starts
 from forl_ma.probes.transformer import HistoryEncoder, Normalizer, TransformerConfig, fit
 
 __all__ = ["SAP", "prev_action_features"]
 
 
-def prev_action_features(tr: AgentTrajectories, spec: ActionSpec) -> np.ndarray:
+def prev_action_features(tr: AgentTrajectories, spec: PrimitiveAction) -> np.ndarray:
     """(N, n+1) one-hot of A_{j-1} (slot n at episode start), or (N, d+1) for continuous."""
     n = len(tr)
     first = np.ones(n, dtype=bool)
@@ -59,7 +60,7 @@ def prev_action_features(tr: AgentTrajectories, spec: ActionSpec) -> np.ndarray:
     return out
 
 
-def _future_targets(tr: AgentTrajectories, h: int, spec: ActionSpec):
+def _future_targets(tr: AgentTrajectories, h: int, spec: PrimitiveAction):
     """Targets A_{i+k}, k < h, and their validity (same episode)."""
     n = len(tr)
     idx = np.arange(n)[:, None] + np.arange(h)[None, :]
@@ -74,7 +75,7 @@ def _future_targets(tr: AgentTrajectories, h: int, spec: ActionSpec):
 
 
 class _SplitTensors:
-    def __init__(self, tr: AgentTrajectories, spec: ActionSpec, sap: "SAP"):
+    def __init__(self, tr: AgentTrajectories, spec: PrimitiveAction, sap: "SAP"):
         tr.require_nonempty("split")
         if tr.obs.shape[1] != sap.obs_dim:
             raise ValueError(f"observation dimension {tr.obs.shape[1]} does not match the trained SAP ({sap.obs_dim})")
@@ -118,7 +119,7 @@ class SAP:
     :param cfg: Transformer/training settings (paper defaults).
     """
 
-    def __init__(self, spec: ActionSpec, horizons=(2, 5, 10), use_hidden: bool = False, cfg: TransformerConfig | None = None):
+    def __init__(self, spec: PrimitiveAction, horizons=(2, 5, 10), use_hidden: bool = False, cfg: TransformerConfig | None = None):
         if not horizons or min(horizons) < 1:
             raise ValueError(f"horizons must be positive integers, got {horizons}")
         self.spec = spec

@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from forl_ma.probes.dataset import ActionSpec, AgentTrajectories
+from forl_ma.forl.layout import PrimitiveAction
+from forl_ma.probes.dataset import AgentTrajectories
 from forl_ma.probes.sap import SAP
 from forl_ma.probes.transformer import Normalizer, TransformerConfig
 
@@ -44,7 +45,7 @@ def state_visitation_test(
     val_a: AgentTrajectories,
     test_a: AgentTrajectories,
     test_b: AgentTrajectories,
-    spec: ActionSpec,
+    spec: PrimitiveAction,
     horizons=(2, 5, 10),
     use_hidden: bool = True,
     cfg: TransformerConfig | None = None,

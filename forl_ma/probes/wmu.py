@@ -29,12 +29,13 @@ import numpy as np
 import torch
 from torch import nn
 
-from forl_ma.probes.dataset import ActionSpec, AgentTrajectories, history_index
+from forl_ma.forl.layout import ActionLayout, PrimitiveAction
+from forl_ma.probes.dataset import AgentTrajectories, history_index
 from forl_ma.probes.metrics import acc_seq, err_seq, future_windows, valid_starts
 from forl_ma.probes.policies import ProbePolicy
 from forl_ma.probes.transformer import HistoryEncoder, Normalizer, TransformerConfig, fit
 
-__all__ = ["WMU", "wmu_supported", "encode_feedback"]
+__all__ = ["WMU", "wmu_supported"]
 
 
 def wmu_supported(policy) -> tuple[bool, str]:
@@ -48,20 +49,7 @@ def wmu_supported(policy) -> tuple[bool, str]:
     return True, ""
 
 
-def encode_feedback(forecasts: np.ndarray, spec: ActionSpec, L: int) -> np.ndarray:
-    """Eq. 7 feedback of a batch: forecasts (B, L-1) ints → (B, (L-1)·n) one-hot, or
-    (B, L-1, d) floats → (B, (L-1)·d)."""
-    B = len(forecasts)
-    if spec.discrete:
-        out = np.zeros((B, (L - 1) * spec.n), dtype=np.float32)
-        if L > 1:
-            cols = np.arange(L - 1)[None, :] * spec.n + np.asarray(forecasts, dtype=np.int64)
-            np.put_along_axis(out, cols, 1.0, axis=1)
-        return out
-    return np.asarray(forecasts, dtype=np.float32).reshape(B, -1)
-
-
-def _action_features(actions: np.ndarray, spec: ActionSpec) -> np.ndarray:
+def _action_features(actions: np.ndarray, spec: PrimitiveAction) -> np.ndarray:
     if spec.discrete:
         a = np.asarray(actions, dtype=np.int64)
         out = np.zeros((len(a), spec.n), dtype=np.float32)
@@ -89,12 +77,14 @@ class WMU:
         FoRL wrapper the policy was trained in (its input is then ŝ ⊕ feedback).
     """
 
-    def __init__(self, spec: ActionSpec, horizons=(2, 5, 10), cfg: TransformerConfig | None = None, forl: dict | None = None):
+    def __init__(self, spec: PrimitiveAction, horizons=(2, 5, 10), cfg: TransformerConfig | None = None, forl: dict | None = None):
         self.spec = spec
         self.horizons = sorted(int(h) for h in horizons)
         self.h_max = self.horizons[-1]
         self.cfg = cfg or TransformerConfig()
         self.forl = forl
+        #: the FoRL policy's action layout (split of its output, eq. 7 feedback); None for plain policies
+        self.layout = ActionLayout(spec, int(forl["horizon"])) if forl is not None else None
         self.net: _DynNet | None = None
         self.history: dict = {}
 
@@ -138,23 +128,19 @@ class WMU:
     # ----------------------------------------------------------------- unrolling
     def _policy_step(self, policy: ProbePolicy, obs_raw: np.ndarray, prev_fc: np.ndarray | None):
         """Query the policy on a batch of env observations; returns (executed, forecasts|None)."""
-        if self.forl is not None:
-            L = int(self.forl["horizon"])
+        layout = self.layout
+        if layout is not None:
             inp = obs_raw
             if self.forl.get("feedback", True):
-                if prev_fc is None:
-                    shape = (len(obs_raw), L - 1) if self.spec.discrete else (len(obs_raw), L - 1, self.spec.dim)
-                    prev_fc = np.zeros(shape, dtype=np.int64 if self.spec.discrete else np.float32)
-                    fb = np.zeros((len(obs_raw), (L - 1) * (self.spec.n if self.spec.discrete else self.spec.dim)), np.float32)
+                if prev_fc is None:  # a fresh episode: all-zero feedback
+                    fb = np.zeros((len(obs_raw), layout.feedback_size), np.float32)
                 else:
-                    fb = encode_feedback(prev_fc, self.spec, L)
+                    fb = layout.encode_feedback_batch(prev_fc)
                 inp = np.concatenate([obs_raw, fb], axis=1)
-            act = np.asarray(policy.act(inp.astype(np.float32)).actions)
-            if self.spec.discrete:
-                full = act.reshape(len(obs_raw), L).astype(np.int64)
-            else:
-                full = act.reshape(len(obs_raw), L, self.spec.dim).astype(np.float32)
-            return full[:, 0], full[:, 1:]
+            act = np.asarray(policy.act(inp.astype(np.float32)).actions).reshape(len(obs_raw), -1)
+            executed, forecasts = layout.split_batch(act)
+            dtype = np.int64 if layout.discrete else np.float32
+            return executed.astype(dtype), forecasts.astype(dtype)
         act = np.asarray(policy.act(obs_raw.astype(np.float32)).actions)
         if self.spec.discrete:
             return act.reshape(len(obs_raw)).astype(np.int64), None
@@ -175,7 +161,7 @@ class WMU:
         i = i[data.episode[i] == data.episode[i - 1]]
         if i.size == 0:
             return
-        fb = encode_feedback(data.forecasts[i - 1, 1:], self.spec, L)
+        fb = self.layout.encode_feedback_batch(data.forecasts[i - 1, 1:])
         rec = data.policy_obs[i, data.obs.shape[1]:]
         if rec.shape != fb.shape or not np.allclose(rec, fb, atol=1e-5):
             raise ValueError("WMU: the FoRL feedback encoding does not match the recorded observations "
@@ -208,10 +194,8 @@ class WMU:
             xa = a_all[hc] * (~pad)[..., None]
             # A_t: the policy on the real observation S̃_t
             act = np.asarray(policy.act(np.asarray(real_inp[idx], dtype=np.float32)).actions)
-            if self.forl is not None:
-                L = int(self.forl["horizon"])
-                full = act.reshape(len(idx), L, -1) if not self.spec.discrete else act.reshape(len(idx), L)
-                a_t, fc = full[:, 0], full[:, 1:]
+            if self.layout is not None:
+                a_t, fc = self.layout.split_batch(act.reshape(len(idx), -1))
             else:
                 a_t, fc = act.reshape(len(idx), -1) if not self.spec.discrete else act.reshape(len(idx)), None
             preds = [a_t.astype(np.int64) if self.spec.discrete else a_t.astype(np.float32)]
