@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from forl_ma.forl import FoRLWrapper
+from forl_ma.forl import Announcement, FoRLWrapper
 from forl_ma.glosa.spat import state_green
 from forl_ma.envs import intersection_v0
 from forl_ma.envs.tsc.controllers import FixedTimeController
@@ -385,8 +385,8 @@ def test_confidence_filter_shortens_what_the_fleet_receives():
             wrapper = FoRLWrapper(env, horizon=4, channel=env.forecast_channel, step_length=env.delta_t)
             _, infos = wrapper.reset()
             while wrapper.agents:
-                wrapper.set_forecast_probabilities("A0", [1.0, 0.9, 0.4, 0.9])  # step 2 unconfident
-                _, _, _, _, infos = wrapper.step({"A0": np.array([0, 0, 0, 0])})
+                announced = Announcement(np.array([0, 0, 0, 0]), [1.0, 0.9, 0.4, 0.9])  # step 2 unconfident
+                _, _, _, _, infos = wrapper.step({"A0": announced})
             s = system.fleet.stats
             delivered[tau] = s["delivered_steps"] / s["messages"]
         finally:
