@@ -14,9 +14,9 @@ from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.forl import (
     ActionLayout,
     Announcement,
-    FoRLWrapper,
     ForecastSpec,
     ForecastStats,
+    FoRLWrapper,
     IFWindow,
     PrimitiveAction,
     rc_weights,

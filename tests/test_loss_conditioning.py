@@ -4,12 +4,12 @@ and the trainer actually using it."""
 import numpy as np
 import pytest
 import torch as th
+from gymnasium import spaces
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 
 from forl_ma.agents.loss_conditioning import executed_entropy, forecast_loss, forecast_targets
 from forl_ma.agents.policies import UniformMultiCategoricalDistribution
 from forl_ma.forl.layout import ActionLayout
-from gymnasium import spaces
 
 
 def discrete(n, L):

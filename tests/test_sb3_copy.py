@@ -4,10 +4,8 @@
 import inspect
 import textwrap
 
-import numpy as np
 import pytest
 import torch as th
-from gymnasium import spaces
 from stable_baselines3 import A2C, PPO
 
 from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
@@ -50,7 +48,7 @@ def _venv(agents, horizon=2):
     return ParallelVecEnv([lambda: FoRLWrapper(ToyEnv(length=7, agents=agents), horizon=horizon, kappa=0.1)])
 
 
-@pytest.mark.parametrize("ours, sb3, extra", [(FoRLPPO, PPO, dict(batch_size=8, n_epochs=2)), (FoRLA2C, A2C, {})])
+@pytest.mark.parametrize("ours, sb3, extra", [(FoRLPPO, PPO, {"batch_size": 8, "n_epochs": 2}), (FoRLA2C, A2C, {})])
 @pytest.mark.parametrize("agents, policy", [(("d",), FoRLActorCriticPolicy), (("c",), "MlpPolicy")])
 def test_lambda_zero_update_is_bit_identical_to_sb3(ours, sb3, extra, agents, policy):
     """Same env, seed and n_steps: after one learn() (rollout + update) every parameter tensor

@@ -216,9 +216,9 @@ class FoRLWrapper(BaseParallelWrapper):
         st = self._state[agent]
         if st.dict_obs:
             return spaces.flatten(st.env_obs_space, obs["obs"]), np.asarray(obs["forecast_feedback"])
-        obs = obs if isinstance(obs, dict) else np.asarray(obs)
-        if st.env_obs_size is None:
+        if st.env_obs_size is None:  # feedback off: the env's own observation
             return spaces.flatten(st.env_obs_space, obs), np.zeros(0, dtype=np.float32)
+        obs = np.asarray(obs)
         return obs[: st.env_obs_size], obs[st.env_obs_size :]
 
     # ------------------------------------------------------------------ dynamics

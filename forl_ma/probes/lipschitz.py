@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from forl_ma.forl.layout import ActionLayout
 from forl_ma.probes.dataset import AgentTrajectories
 from forl_ma.probes.policies import ProbePolicy
 
@@ -32,10 +33,10 @@ def policy_output_vector(policy: ProbePolicy, inputs: np.ndarray, dim: int | Non
     out = policy.act(np.asarray(inputs, dtype=np.float32))
     if out.probs is not None:
         p = np.asarray(out.probs, dtype=np.float64)
-        return p[:, 0] if p.ndim == 3 else p
+        return ActionLayout.executed_head(p) if p.ndim == 3 else p  # FoRL (B, L, n): A_t's head
     if out.mean is not None:
         m = np.asarray(out.mean, dtype=np.float64)
-        return m[:, :dim] if dim else m
+        return ActionLayout.executed_head(m.reshape(len(m), -1, dim)) if dim else m  # (B, L·d) → A_t's d
     raise ValueError(f"policy {policy.name!r} exposes neither action probabilities nor an action mean")
 
 
