@@ -135,9 +135,15 @@ class NoDecay(FoRLWrapper):
 
 
 class ExecutesLast(FoRLWrapper):
-    def _split_action(self, agent, st, action):
-        executed, forecasts, full = super()._split_action(agent, st, action)
-        return (full[-1].copy() if full.ndim > 1 else int(full[-1])), forecasts, full
+    """Executes the announcement's second element instead of its first."""
+
+    def step(self, actions):
+        def shifted(agent, action):
+            space = self.env.action_space(agent)
+            size = 1 if isinstance(space, spaces.Discrete) else int(space.shape[0])
+            return np.roll(np.asarray(action), -size)
+
+        return super().step({a: shifted(a, x) if a in self.forl_agents else x for a, x in actions.items()})
 
 
 class WrongObservationBounds(FoRLWrapper):
