@@ -87,22 +87,24 @@ def run_bare(net: str, rou: str, seconds: int, random_control: bool) -> float:
 
     import libsumo
 
+    sys.path.insert(0, ROOT)
+    from forl_ma.envs.tsc.signal_rules import PhaseClock, is_green_phase  # the env's own rule
+
     start_bare(libsumo, net, rou)
     tls = libsumo.trafficlight.getIDList()[0]
     logic = libsumo.trafficlight.getAllProgramLogics(tls)[0]
-    greens = [p.state for p in logic.phases if "y" not in p.state and ("G" in p.state or "g" in p.state)]
+    greens = [p.state for p in logic.phases if is_green_phase(p.state)]
+    clock = PhaseClock(greens, yellow=2, all_red=0, green=0)
     rng = random.Random(0)
-    g, pend, since, yellow = 0, 0, 0, ""
+    since = 0  # seconds the green has been shown (negative during the yellow)
     t0 = time.perf_counter()
     for t in range(seconds):
         if random_control:
-            if t % 3 == 0 and pend == 0 and since >= 5:
-                a = rng.randrange(len(greens))
-                if a != g:
-                    yellow = "".join("y" if c in "Gg" and d not in "Gg" else c for c, d in zip(greens[g], greens[a]))
-                    g, pend, since = a, 2, -2
-            libsumo.trafficlight.setRedYellowGreenState(tls, yellow if pend else greens[g])
-            pend = max(0, pend - 1)
+            if t % 3 == 0 and not clock.in_transition and since >= 5:
+                started = clock.decide(rng.randrange(len(greens)))
+                if started:
+                    since = -int(started)
+            libsumo.trafficlight.setRedYellowGreenState(tls, clock.tick())
             since += 1
         libsumo.simulationStep(t + 1)
     el = time.perf_counter() - t0

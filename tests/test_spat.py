@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from forl_ma.channels import Forecast
-from forl_ma.glosa.spat import SignalProgram, forecast_segments, forecast_timeline, program_timeline, state_green, time_to_change, transition_state
+from forl_ma.envs.tsc.signal_rules import yellow_state
+from forl_ma.glosa.spat import SignalProgram, forecast_segments, forecast_timeline, program_timeline, state_green, time_to_change
 
 # Two-phase light, 4 links: links 0, 1 green in phase 0; links 2, 3 green in phase 1.
 P1 = SignalProgram(("GGrr", "rrGG"), yellow=2.0, all_red=0.0, step_length=3.0)
@@ -28,9 +29,9 @@ def test_state_symbols():
 
 def test_transition_state():
     # link0 G->r: y; link1 G->G: stays G; link2 g->r: y; link3 r->G: r (not yet green)
-    assert transition_state("GGgr", "rGrG") == "yGyr"
+    assert yellow_state("GGgr", "rGrG") == "yGyr"
     with pytest.raises(ValueError, match="different lengths"):
-        transition_state("GG", "rrr")
+        yellow_state("GG", "rrr")
 
 
 @pytest.mark.parametrize(

@@ -1,5 +1,6 @@
-"""The SPaT conversion reproduces, second by second, the signal states the traffic env's
-TrafficSignal shows (no SUMO needed: the signal is driven with a stand-in connection)."""
+"""The SPaT conversion reproduces, second by second, the signal states the traffic env shows:
+with a stand-in connection (many timings, decision histories), and on a real SUMO run where
+the states SUMO reports are compared with the shared rules' replay and the SPaT segments."""
 
 from __future__ import annotations
 
@@ -8,8 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from forl_ma.glosa.spat import SignalProgram, forecast_segments
+from forl_ma.envs import intersection_v0
+from forl_ma.envs.tsc.signal_rules import replay_states, states_per_second
 from forl_ma.envs.tsc.traffic_signal import Link, ProgramPhase, TrafficSignal
+from forl_ma.glosa.spat import SignalProgram, forecast_segments, forecast_timeline, state_green
+from forl_ma.channels import Forecast
 
 GREENS = ("GGgrrrrr", "rrrGGgrr", "GrrrrrGG", "rrGrrrGr")  # links shared between phases, 'g' too
 
@@ -55,12 +59,7 @@ def run_env(ts, actions, applied=None):
     return out
 
 
-def per_second(segments, start, seconds):
-    out = []
-    for i in range(seconds):
-        t = start + i + 0.5
-        out.append(next(s for a, b, s in segments if a <= t < b))
-    return out
+per_second = states_per_second
 
 
 @pytest.mark.parametrize("delta_t, yellow, all_red", [(3, 3, 0), (3, 2, 1), (3, 0, 0), (5, 3, 1), (3, 3, 2), (2, 3, 2)])
@@ -98,11 +97,32 @@ def test_forecast_mid_run_with_decision_history_matches(delta_t, yellow, all_red
         assert got == shown[k * delta_t:], (actions, k)
 
 
-def test_env_timeline_helper_agrees():
-    # TrafficSignal.timeline(actions) (its own SPaT preview from a decision instant, green 0 in
-    # force) equals the conversion with previous_action = 0
-    ts = make_signal(3, 2, 1)
-    ts.bind(_Conn(), 0.0)
-    prog = SignalProgram(ts.green_phases, ts.yellow_time, ts.all_red_time, ts.delta_t, ts.link_lanes)
-    actions = [1, 1, 3, 0, 0, 2]
-    assert per_second(forecast_segments(prog, actions, 0.0, 0), 0.0, 18) == ts.timeline(actions)
+def test_sumo_shows_what_the_shared_rules_and_spat_predict():
+    # real SUMO: 3 s decisions, 3 s yellow + 2 s all-red (a transition spans two decisions), 4 s
+    # min green; masked random decisions. What SUMO reports each second equals the shared
+    # rules' replay of the applied decisions, the SPaT segments of the whole sequence, and the
+    # SPaT timeline of a mid-run forecast with its decision history.
+    env = intersection_v0.parallel_env(episode_seconds=90, yellow_time=3, all_red_time=2, min_green=4)
+    try:
+        _, infos = env.reset(seed=0)
+        sig = env.signals["A0"]
+        shown = []
+        env.add_step_listener(lambda e: shown.append(e.conn.trafficlight.getRedYellowGreenState("A0")))
+        rng = np.random.default_rng(3)
+        applied = []
+        while env.agents:
+            allowed = np.flatnonzero(infos["A0"]["action_mask"])
+            a = int(rng.choice(allowed))
+            applied.append(a)
+            _, _, _, _, infos = env.step({"A0": a})
+    finally:
+        env.close()
+    assert len(shown) == 90 and len(set(applied)) == sig.n_green
+    assert shown == replay_states(sig.green_phases, applied, step=3, yellow=3, all_red=2)
+    prog = SignalProgram(sig.green_phases, sig.yellow_time, sig.all_red_time, sig.delta_t, sig.link_lanes)
+    assert per_second(forecast_segments(prog, applied, 0.0, 0), 0.0, 90) == shown
+    k = 11  # a forecast issued at t = 33 s, knowing the two decisions before it
+    tl = forecast_timeline(Forecast("A0", 3.0 * k, 3.0, np.asarray(applied[k:k + 5])), prog,
+                           now=3.0 * k, previous_action=tuple(applied[k - 2:k]))
+    expected = np.stack([state_green(st) for st in shown[3 * k:3 * k + 15]], axis=1)
+    np.testing.assert_array_equal(tl.links, expected)

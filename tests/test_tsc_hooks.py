@@ -1,4 +1,4 @@
-"""Hooks for GLOSA/channels: per-second listeners, vehicle control, SPaT timeline, picklable factory."""
+"""Hooks for GLOSA/channels: per-second listeners, vehicle control, SPaT description, picklable factory."""
 
 import pickle
 from functools import partial
@@ -38,20 +38,11 @@ def test_step_listener_called_every_second_and_can_steer_vehicles():
         env.close()
 
 
-def test_timeline_forecast_matches_what_sumo_shows():
-    """The SPaT a phase forecast implies (TrafficSignal.timeline) is what SUMO then shows."""
+def test_static_description_for_spat():
+    """What a SPaT builder reads from a light: link index -> incoming lane, program, timings."""
     env = intersection_v0.parallel_env(episode_seconds=60)
     try:
-        env.reset(seed=0)
         sig = env.signals["A0"]
-        shown = []
-        env.add_step_listener(lambda e: shown.append(e.conn.trafficlight.getRedYellowGreenState("A0")))
-        plan = [0, 1, 1, 1, 3, 3, 2]
-        forecast = sig.timeline(plan)
-        for a in plan:
-            env.step({"A0": a})
-        assert shown == forecast
-        # static description for SPaT building: link index -> incoming lane, per-phase states
         assert len(sig.link_lanes) == len(sig.green_phases[0]) == 16
         assert all(ln in sig.incoming_lanes for ln in sig.link_lanes)
         assert [p.duration for p in sig.fixed_program] == [27, 3, 12, 3, 27, 3, 12, 3]

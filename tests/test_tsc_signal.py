@@ -1,11 +1,11 @@
-"""TrafficSignal: transitions, masks, SPaT timeline, fixed-time mapping; and in SUMO."""
+"""TrafficSignal: transitions, masks, fixed-time mapping; and in SUMO."""
 
 import numpy as np
 import pytest
 
 from forl_ma.envs import intersection_v0
-from forl_ma.envs.tsc.traffic_signal import (Link, ProgramPhase, TrafficSignal, all_red_state,
-                                              yellow_state)
+from forl_ma.envs.tsc.signal_rules import all_red_state, replay_states, yellow_state
+from forl_ma.envs.tsc.traffic_signal import Link, ProgramPhase, TrafficSignal
 
 PROGRAM = [ProgramPhase("GGrr", 30), ProgramPhase("yyrr", 3), ProgramPhase("rrGG", 20), ProgramPhase("rryy", 3)]
 LINKS = [Link(0, "n_0", "s_0"), Link(1, "n_1", "e_0"), Link(2, "w_0", "e_0"), Link(3, "w_1", "s_0")]
@@ -96,16 +96,23 @@ def test_action_outside_space_rejected():
         sig.set_action(2, now=0.0)
 
 
-def test_timeline_matches_dynamics():
+def test_dynamics_follow_the_shared_replay_rule():
     sig, _ = make(delta_t=3, yellow_time=3)
     plan = [1, 1, 0, 0]
-    forecast = sig.timeline(plan)
     shown = []
     for a in plan:
-        sig.set_action(a, now=0.0 if not shown else float(len(shown)))
+        sig.set_action(a, now=float(len(shown)))
         shown += run_seconds(sig, 3)
-    assert forecast == shown
-    assert forecast[:6] == ["yyrr"] * 3 + ["rrGG"] * 3
+    assert shown == replay_states(sig.green_phases, plan, step=3, yellow=3)
+    assert shown[:6] == ["yyrr"] * 3 + ["rrGG"] * 3
+
+
+def test_rejected_action_changes_nothing():
+    sig, conn = make(min_green=6)
+    with pytest.raises(ValueError, match="min_green"):
+        sig.set_action(1, now=3.0)
+    assert (sig.green, sig.in_transition, sig.green_since) == (0, False, 0.0)
+    assert run_seconds(sig, 1) == ["GGrr"]
 
 
 def test_fixed_time_green():

@@ -2,36 +2,16 @@
 green/red timelines per signal group (SUMO link index) and per incoming lane, as a V2I SPaT
 message would carry them. Input of the GLOSA advisory (paper appendix A.2.1, Algorithm 1).
 
-Signal states are SUMO state strings, one character per link index
-(https://sumo.dlr.de/docs/Simulation/Traffic_Lights.html#signal_state_definitions):
-
-=====  ==========================================  =============
-char   SUMO meaning                                timeline value
-=====  ==========================================  =============
-``G``  green, priority                             1
-``g``  green, no priority (yield)                  1
-``O``  off, no signal (vehicles have priority)     1
-``o``  off, blinking (vehicles yield)              1
-``y``  yellow (amber)                              0
-``u``  red-yellow (about to turn green)            0
-``r``  red                                         0
-``s``  green right-turn arrow: stop, then go       0
-=====  ==========================================  =============
-
-Yellow counts as red (Algorithm 1: 0 = red, 1 = green); ``s`` counts as red because a vehicle
-must stop there. ``O``/``o`` count as green: the link is not signal-controlled, so a vehicle
-may pass without stopping. Any other character raises ``ValueError``.
-
-Phase semantics (exactly those of :class:`forl_ma.envs.tsc.TrafficSignal`; a test checks the
-two agree): every ``step_length`` seconds the light chooses one of its green phases (the action
-is the index into :attr:`SignalProgram.greens`). A green kept for another step just continues.
-Another green starts a transition: ``yellow`` seconds of the yellow state (links green —
-``G``/``g`` — now and not in the target show ``y``, every other link keeps its character),
-then ``all_red`` seconds of the all-red state (links green in both phases keep their
-character, all others ``r``), then the new green. The transition is signal time: if
-``yellow + all_red > step_length`` it runs on into the next step(s); an action announced
-while a transition runs can only be its target (the env masks anything else) and is read as
-such. A forecast of L actions thus covers ``L * step_length`` seconds.
+Signal states are SUMO state strings, one character per link index. What each character
+means, which count as green and which as passable, and the phase-change rule (yellow, then
+all-red, then the new green; a transition may span decisions) are defined once in
+:mod:`forl_ma.envs.tsc.signal_rules`, which the traffic env's lights also use, so a forecast
+converted here shows exactly what the env will show. A timeline value is 1 where a vehicle
+may pass without stopping (:data:`~forl_ma.envs.tsc.signal_rules.PASSABLE_CHARS`: green
+``G``/``g`` and "off" ``O``/``o``) and 0 otherwise (``r``, ``y``, ``u``, ``s``; Algorithm 1:
+0 = red, 1 = green); any other character raises ``ValueError``. Every ``step_length`` seconds
+the light chooses one of its green phases (the action is the index into
+:attr:`SignalProgram.greens`); a forecast of L actions covers ``L * step_length`` seconds.
 
 Timelines: second i covers simulation time ``[now + i, now + i + 1)`` and is 1 only if the
 link is green during the *whole* second. A timeline holds exactly the seconds the delivered
@@ -40,7 +20,6 @@ information covers (``T = floor(end - now)``); nothing is padded beyond it.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
@@ -48,67 +27,27 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from forl_ma.channels.message import Forecast
+from forl_ma.envs.tsc.signal_rules import PhaseClock, Segment, passable_flags, replay_segments
 
 __all__ = [
-    "GREEN_CHARS",
-    "RED_CHARS",
     "SignalProgram",
     "SpatTimeline",
     "state_green",
-    "transition_state",
-    "all_red_state",
     "forecast_segments",
     "forecast_timeline",
     "program_timeline",
     "time_to_change",
 ]
 
-GREEN_CHARS = frozenset("GgOo")
-RED_CHARS = frozenset("rysu")
 _EPS = 1e-9
 
 
 def state_green(state: str) -> np.ndarray:
-    """Green flags of a SUMO state string: shape ``(len(state),)`` int8, 1 green / 0 red."""
+    """Passable flags of a SUMO state string: shape ``(len(state),)`` int8, 1 green / 0 red
+    (:func:`~forl_ma.envs.tsc.signal_rules.passable_flags`)."""
     if not isinstance(state, str):
         raise ValueError(f"signal state must be a non-empty string, got {state!r}")
-    return np.array(_green_flags(state), dtype=np.int8)
-
-
-@functools.lru_cache(maxsize=1024)
-def _green_flags(state: str) -> tuple[int, ...]:
-    if not isinstance(state, str) or not state:
-        raise ValueError(f"signal state must be a non-empty string, got {state!r}")
-    bad = set(state) - GREEN_CHARS - RED_CHARS
-    if bad:
-        raise ValueError(
-            f"signal state {state!r} has unknown characters {sorted(bad)}; "
-            "allowed: G g O o (green) and r y u s (red)"
-        )
-    return tuple(int(c in GREEN_CHARS) for c in state)
-
-
-_SIGNAL_GREEN = frozenset("Gg")  # green for the transition rules (as the traffic env)
-
-
-def _check_pair(old: str, new: str) -> None:
-    _green_flags(old), _green_flags(new)
-    if len(old) != len(new):
-        raise ValueError(f"states have different lengths: {old!r} ({len(old)}) vs {new!r} ({len(new)})")
-
-
-def transition_state(old: str, new: str) -> str:
-    """The yellow state shown when switching from green state ``old`` to green state ``new``:
-    ``y`` where ``old`` is ``G``/``g`` and ``new`` is not, ``old``'s character elsewhere."""
-    _check_pair(old, new)
-    return "".join("y" if (o in _SIGNAL_GREEN and n not in _SIGNAL_GREEN) else o for o, n in zip(old, new))
-
-
-def all_red_state(old: str, new: str) -> str:
-    """The all-red (clearance) state between green states ``old`` and ``new``: links ``G``/``g``
-    in both keep ``old``'s character, all others ``r``."""
-    _check_pair(old, new)
-    return "".join(o if (o in _SIGNAL_GREEN and n in _SIGNAL_GREEN) else "r" for o, n in zip(old, new))
+    return np.array(passable_flags(state), dtype=np.int8)
 
 
 @dataclass(frozen=True)
@@ -176,10 +115,6 @@ def _check_lanes(lanes, n: int, what: str) -> tuple:
     return lanes
 
 
-# A segment is (start [s], end [s], state string); segments are contiguous and sorted.
-Segment = tuple[float, float, str]
-
-
 def forecast_segments(
     program: SignalProgram,
     actions: Sequence[int],
@@ -223,31 +158,16 @@ def forecast_segments(
             raise ValueError(f"phase action {a} out of range: the program has {n} green phases")
     step, yl, ar = program.step_length, program.yellow, program.all_red
     if history:
-        green, pending = history[0], []
+        clock = PhaseClock(program.greens, yl, ar, green=history[0])
         replay = history[1:] + acts
         t0 = start - len(history[1:]) * step
     else:
         if not acts:
             return []
-        green = acts[0]
-        pending = [["r" * program.n_links, yl + ar]] if yl + ar > 0.0 else []
+        unknown = [("r" * program.n_links, yl + ar)] if yl + ar > 0.0 else []
+        clock = PhaseClock(program.greens, yl, ar, green=acts[0], pending=unknown)
         replay, t0 = acts, start
-    segs: list[Segment] = []
-    for k, a in enumerate(replay):
-        t, t_end = t0 + k * step, t0 + (k + 1) * step
-        if a != green and not pending:
-            old, new = program.greens[green], program.greens[a]
-            pending = [[st, d] for st, d in ((transition_state(old, new), yl), (all_red_state(old, new), ar)) if d > 0.0]
-            green = a
-        while pending and t_end - t > _EPS:
-            dur = min(pending[0][1], t_end - t)
-            segs.append((t, t + dur, pending[0][0]))
-            t += dur
-            pending[0][1] -= dur
-            if pending[0][1] <= _EPS:
-                pending.pop(0)
-        if t_end - t > _EPS:
-            segs.append((t, t_end, program.greens[green]))
+    segs = replay_segments(clock, replay, t0, step)
     # cut the replayed history off at ``start``
     out = [(max(a, start), b, st) for a, b, st in segs if b > start + _EPS]
     return _merge(out)
@@ -271,7 +191,7 @@ def _sample(segments: list[Segment], now: float, seconds: int) -> np.ndarray:
         return np.zeros((n, 0), dtype=np.int8)
     starts = np.array([s[0] for s in segments])
     ends = np.array([s[1] for s in segments])
-    red = 1 - np.array([_green_flags(s[2]) for s in segments], dtype=np.int32)  # (S, n_links)
+    red = 1 - np.array([passable_flags(s[2]) for s in segments], dtype=np.int32)  # (S, n_links)
     red_cum = np.vstack([np.zeros((1, red.shape[1]), np.int32), np.cumsum(red, axis=0)])
     a = now + np.arange(seconds)
     b = a + 1.0

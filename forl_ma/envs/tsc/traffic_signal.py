@@ -6,20 +6,15 @@ network's own (fixed-time) program, the links it controls (link index → incomi
 outgoing lane), the incoming approaches. Per episode it is *bound* to a running simulation
 and then drives the light one simulated second at a time.
 
-Action rule (paper, appendix A.2; DESIGN.md "The traffic-signal environment"):
-the action is the index of the **green phase wanted next**. At a decision instant
-
-- same green as now → the green continues;
-- another green → ``yellow_time`` s of yellow (links green now and red in the target turn
-  ``y``), then ``all_red_time`` s of all-red (links not green in both turn ``r``), then the
-  new green. The transition is real signal time, visible in the observation
-  (``in_transition`` flag, time-in-green = 0);
-- while a transition that started earlier is still running (only possible when
-  ``yellow_time + all_red_time > delta_t``), or while the current green has been shown for
-  less than ``min_green`` s, only the current/target green is allowed: :meth:`action_mask`
-  says so and :meth:`set_action` rejects anything else with ``ValueError`` (never a silent
-  rewrite). With the defaults (``delta_t = yellow_time = 3``, ``all_red_time = min_green = 0``)
-  every action is always allowed.
+Action rule (paper, appendix A.2): the action is the index of the **green phase wanted
+next**; the phase-change rule (yellow, all-red, transitions spanning decisions) and the state
+characters live in :mod:`forl_ma.envs.tsc.signal_rules`, shared with the SPaT conversion. The
+light adds what only a controlled light has: while a transition that started earlier is still
+running (only possible when ``yellow_time + all_red_time > delta_t``), or while the current
+green has been shown for less than ``min_green`` s, only the current/target green is allowed:
+:meth:`TrafficSignal.action_mask` says so and :meth:`TrafficSignal.check_action` rejects
+anything else with ``ValueError`` (never a silent rewrite). With the defaults (``delta_t =
+yellow_time = 3``, ``all_red_time = min_green = 0``) every action is always allowed.
 
 Times are integer seconds; the signal state is set with ``setRedYellowGreenState`` only when
 it changes.
@@ -32,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-GREEN_CHARS = frozenset("Gg")
+from forl_ma.envs.tsc.signal_rules import GREEN_CHARS, PhaseClock, is_green_phase, transition_states
 
 
 @dataclass(frozen=True)
@@ -52,25 +47,6 @@ class Link:
     index: int
     in_lane: str
     out_lane: str
-
-
-def is_green_phase(state: str) -> bool:
-    """A green phase has at least one green link and no yellow."""
-    return any(c in GREEN_CHARS for c in state) and "y" not in state.lower()
-
-
-def yellow_state(current: str, target: str) -> str:
-    """Yellow between two greens: links green in ``current`` but not in ``target`` → ``y``."""
-    return "".join(
-        "y" if (a in GREEN_CHARS and b not in GREEN_CHARS) else a for a, b in zip(current, target)
-    )
-
-
-def all_red_state(current: str, target: str) -> str:
-    """All-red between two greens: every link not green in both → ``r``."""
-    return "".join(
-        a if (a in GREEN_CHARS and b in GREEN_CHARS) else "r" for a, b in zip(current, target)
-    )
 
 
 class TrafficSignal:
@@ -188,16 +164,10 @@ class TrafficSignal:
         return tuple(out)
 
     def transition(self, current: int, target: int) -> list[tuple[str, int]]:
-        """Signal states and durations [s] shown between green ``current`` and ``target``."""
-        if current == target:
-            return []
-        a, b = self.green_phases[current], self.green_phases[target]
-        seq = []
-        if self.yellow_time:
-            seq.append((yellow_state(a, b), self.yellow_time))
-        if self.all_red_time:
-            seq.append((all_red_state(a, b), self.all_red_time))
-        return seq
+        """Signal states and durations [s] shown between green ``current`` and ``target``
+        (:func:`~forl_ma.envs.tsc.signal_rules.transition_states`)."""
+        return transition_states(self.green_phases[current], self.green_phases[target],
+                                 self.yellow_time, self.all_red_time)
 
     def fixed_time_green(self, sim_time: float) -> int:
         """Green index the network's own program shows (or switches to next) at ``sim_time`` [s]."""
@@ -211,11 +181,16 @@ class TrafficSignal:
 
     # ------------------------------------------------------------ dynamics
     def _reset_state(self, now: float) -> None:
-        self.green = 0  #: index of the green shown now, or the target of a running transition
+        #: the phase-change state (green in force, transition still to show)
+        self.clock = PhaseClock(self.green_phases, self.yellow_time, self.all_red_time, green=0)
         self.green_since = float(now)  #: sim time [s] at which ``green`` is (or will be) shown
-        self._pending: list[list] = []  # [state, seconds left]
         self._shown: str | None = None
         self.external: str | None = None  # "static"/"actuated": SUMO runs the light
+
+    @property
+    def green(self) -> int:
+        """Index of the green shown now, or the target of a running transition."""
+        return self.clock.green
 
     def bind(self, conn, now: float, external: str | None = None, program_id: str | None = None) -> None:
         """Attach to a running simulation at time ``now`` [s] and show green 0.
@@ -240,53 +215,59 @@ class TrafficSignal:
     @property
     def in_transition(self) -> bool:
         """Whether a yellow/all-red transition is running (or starts now)."""
-        return bool(self._pending)
+        return bool(self.clock.pending)
 
     def time_in_green(self, now: float) -> float:
         """Seconds the current green has been shown (0 during a transition)."""
         return max(0.0, float(now) - self.green_since)
 
+    def _locked(self, now: float) -> bool:
+        """Whether only the current/target green is allowed at ``now`` (the mask's rule)."""
+        return self.external is None and bool(self.clock.pending or self.time_in_green(now) < self.min_green)
+
     def action_mask(self, now: float) -> np.ndarray:
         """``int8`` array of shape ``(n_green,)``: 1 where the action is allowed at ``now``."""
-        if self.external is None and (self._pending or self.time_in_green(now) < self.min_green):
+        if self._locked(now):
             mask = np.zeros(self.n_green, dtype=np.int8)
-            mask[self.green] = 1
+            mask[self.clock.green] = 1
             return mask
         return np.ones(self.n_green, dtype=np.int8)
 
-    def set_action(self, action: int, now: float) -> bool:
-        """Apply the decision taken at ``now`` [s]; returns whether a transition started.
+    def check_action(self, action: int, now: float) -> None:
+        """Raise if the decision ``action`` (an ``int``) may not be taken at ``now`` [s].
 
-        Raises ``ValueError`` for an action outside ``0..n_green-1`` or not allowed by
-        :meth:`action_mask`. With the light under SUMO's control the action is not applied.
+        Raises:
+            ValueError: ``action`` outside ``0..n_green-1``, or forbidden by
+                :meth:`action_mask` (a transition is running, or min green not reached).
         """
-        a = int(action)
-        if not 0 <= a < self.n_green:
+        if not 0 <= action < self.n_green:
             raise ValueError(f"signal {self.id!r}: action {action!r} outside Discrete({self.n_green})")
-        if self.external is not None or a == self.green:
-            return False
-        if self._pending or self.time_in_green(now) < self.min_green:  # == not action_mask(now)[a]
-            why = "a transition is running" if self._pending else (
+        if action != self.clock.green and self._locked(now):
+            why = "a transition is running" if self.clock.pending else (
                 f"green {self.green} shown {self.time_in_green(now):g} s < min_green {self.min_green} s")
-            raise ValueError(f"signal {self.id!r}: action {a} not allowed at t={now:g} s ({why}); see info['action_mask']")
-        seq = self.transition(self.green, a)
-        self._pending = [[s, d] for s, d in seq]
-        self.green = a
-        self.green_since = float(now) + sum(d for _, d in seq)
+            raise ValueError(f"signal {self.id!r}: action {action} not allowed at t={now:g} s ({why}); "
+                             "see info['action_mask']")
+
+    def apply_action(self, action: int, now: float) -> bool:
+        """Apply a decision already accepted by :meth:`check_action`; returns whether a
+        transition started. With the light under SUMO's control nothing is applied."""
+        if self.external is not None or action == self.clock.green:
+            return False
+        self.green_since = float(now) + self.clock.decide(action)
         return True
+
+    def set_action(self, action: int, now: float) -> bool:
+        """Check and apply the decision taken at ``now`` [s]; returns whether a transition
+        started (see :meth:`check_action` for what raises)."""
+        a = int(action)
+        self.check_action(a, now)
+        return self.apply_action(a, now)
 
     def tick(self) -> None:
         """Set the state for the coming simulated second (call before each SUMO step)."""
         if self.external is not None:
             return
-        if self._pending:
-            seg = self._pending[0]
-            state = seg[0]
-            seg[1] -= 1
-            if seg[1] <= 0:
-                self._pending.pop(0)
-        else:
-            state = self.green_phases[self.green]
+        state = self.clock.tick()
         if state != self._shown:
             self._show(state)
 
@@ -300,44 +281,16 @@ class TrafficSignal:
         state = self._conn.trafficlight.getRedYellowGreenState(self.id)
         green = self.program_green_index[idx % len(self.program_green_index)]
         transition = not is_green_phase(state)
-        if green != self.green or (transition and not self._pending):
+        if green != self.clock.green or (transition and not self.clock.pending):
             self.green_since = float(now) + (1.0 if transition else 0.0)
-        self.green = green
-        self._pending = [[state, 1]] if transition else []
+        self.clock.green = green
+        self.clock.pending = [[state, 1]] if transition else []
         self._shown = state
 
     @property
     def state(self) -> str | None:
         """Signal-state string currently shown (``None`` before binding)."""
         return self._shown
-
-    def timeline(self, actions: Sequence[int]) -> list[str]:
-        """Per-second signal states if the decisions ``actions`` are taken from now on.
-
-        One state string per simulated second for ``len(actions) * delta_t`` seconds,
-        starting at the next decision instant (the SPaT a phase forecast implies; the
-        channel engineer converts it per link with :attr:`link_lanes`). Does not change
-        the signal.
-        """
-        pending = [list(p) for p in self._pending]
-        green = self.green
-        out: list[str] = []
-        for a in actions:
-            a = int(a)
-            if not 0 <= a < self.n_green:
-                raise ValueError(f"signal {self.id!r}: action {a} outside Discrete({self.n_green})")
-            if a != green and not pending:
-                pending = [[s, d] for s, d in self.transition(green, a)]
-                green = a
-            for _ in range(self.delta_t):
-                if pending:
-                    out.append(pending[0][0])
-                    pending[0][1] -= 1
-                    if pending[0][1] <= 0:
-                        pending.pop(0)
-                else:
-                    out.append(self.green_phases[green])
-        return out
 
     def __repr__(self) -> str:
         return (f"TrafficSignal({self.id!r}, greens={self.n_green}, lanes={len(self.incoming_lanes)}, "
