@@ -12,6 +12,7 @@ import pytest
 from forl_ma.forl import FoRLWrapper
 from forl_ma.glosa.spat import state_green
 from forl_ma.envs import intersection_v0
+from forl_ma.envs.tsc import TSCParallelEnv
 from forl_ma.envs.tsc.controllers import FixedTimeController
 from forl_ma.glosa import GlosaConfig, attach_glosa
 
@@ -337,11 +338,11 @@ def test_traci_backend_gives_the_same_advice():
     assert finite[0] == finite[1] and set(metrics[0]) == set(metrics[1])
 
 
-class _EnvWithGlosaOption(intersection_v0.raw_env):
+class _EnvWithGlosaOption(TSCParallelEnv):
     """What the lead's ``glosa=`` constructor option does (one line at the end of __init__)."""
 
     def __init__(self, glosa=None, **kwargs):
-        super().__init__(**kwargs)
+        super().__init__(intersection_v0.NET_FILE, intersection_v0.ROUTE_FILE, **kwargs)
         self.glosa = attach_glosa(self, glosa) if glosa is not None else None
 
 

@@ -38,10 +38,10 @@ def test_aec_api(name):
 def test_module_conventions():
     for mod, name in [(intersection_v0, "intersection_v0"), (arterial_v0, "arterial_v0"),
                       (grid_v0, "grid_v0"), (tsc_v0, "tsc_v0")]:
-        assert mod.raw_env.metadata["name"] == name
-        assert mod.raw_env.metadata["is_parallelizable"] is True
-        assert "human" in mod.raw_env.metadata["render_modes"]
-        assert callable(mod.env) and callable(mod.parallel_env)
+        assert mod.metadata["name"] == name
+        assert mod.metadata["is_parallelizable"] is True
+        assert "human" in mod.metadata["render_modes"]
+        assert callable(mod.env) and callable(mod.parallel_env) and callable(mod.raw_env)
     for name in ["intersection_v0", "arterial_v0", "grid_v0", "tsc_v0"]:
         assert name in registry.ENV_MODULES
 

@@ -1,11 +1,27 @@
-"""highway-env's ``highway-fast-v0`` as a one-agent PettingZoo parallel env.
+"""``highway_v0``: highway-env's ``highway-fast-v0`` as a one-agent PettingZoo env.
 
-Agent ``"agent_0"``. ``continuous=True`` (the paper's main setting, appendix A.3) uses
-``ContinuousAction``: ``Box(2,)`` = (acceleration, steering), normalised to [-1, 1].
-``continuous=False`` uses ``DiscreteMetaAction``: ``Discrete(5)`` = (lane left, idle, lane right,
-faster, slower). The Kinematics observation (5 vehicles × 5 features) is flattened to
-``Box(25,)``. About 22 env steps/s on one core of this machine kind (its IDM/MOBIL neighbour
-search dominates): budget training accordingly.
+Agents
+    ``["agent_0"]`` (the ego vehicle).
+Action space
+    ``continuous=True`` (the paper's main setting, appendix A.3): ``ContinuousAction``,
+    ``Box(-1, 1, (2,))`` = (acceleration, steering), normalised. ``continuous=False``:
+    ``DiscreteMetaAction``, ``Discrete(5)`` = (lane left, idle, lane right, faster, slower).
+Observation space
+    highway-env's Kinematics observation (5 vehicles × 5 features) flattened to ``Box(25,)``.
+Reward
+    highway-env's: high speed and the right lane rewarded, collisions penalised.
+Episode end
+    Termination on a collision (or leaving the road); truncation at highway-env's
+    ``duration``.
+Arguments
+    ``continuous``, ``render_mode`` (None, ``"rgb_array"``, ``"human"``) and ``config``
+    (entries override highway-env's config). About 22 env steps/s on one core here (its
+    IDM/MOBIL neighbour search dominates): budget training accordingly.
+Version history
+    v0: initial release (highway-fast-v0).
+
+>>> from forl_ma.envs import highway_v0
+>>> env = highway_v0.parallel_env(continuous=True)
 """
 
 from __future__ import annotations
@@ -13,30 +29,30 @@ from __future__ import annotations
 import gymnasium
 import highway_env  # noqa: F401 - registers the highway envs
 from gymnasium.wrappers import FlattenObservation
-from pettingzoo.utils import parallel_to_aec
+from pettingzoo import AECEnv
 
 from forl_ma.envs.gym_adapter import GymParallelEnv
+from forl_ma.envs.pettingzoo_api import raw_aec, wrapped_aec
 
 NAME = "highway_v0"
+metadata = {"name": NAME, "render_modes": ["rgb_array", "human"], "is_parallelizable": True}
 
 
-class raw_env(GymParallelEnv):  # noqa: N801 - PettingZoo naming convention
-    """highway-fast-v0 with one agent; ``config`` entries override highway-env's config."""
-
-    metadata = {"name": NAME, "render_modes": ["rgb_array", "human"], "is_parallelizable": True}
-
-    def __init__(self, continuous: bool = True, render_mode: str | None = None, config: dict | None = None):
-        action = {"type": "ContinuousAction"} if continuous else {"type": "DiscreteMetaAction"}
-        full_config = {"action": action, **(config or {})}
-        gym_env = gymnasium.make("highway-fast-v0", render_mode=render_mode, config=full_config)
-        super().__init__(FlattenObservation(gym_env), NAME)
-        self.continuous = continuous
+def parallel_env(continuous: bool = True, render_mode: str | None = None,
+                 config: dict | None = None) -> GymParallelEnv:
+    """The parallel env (see the module docstring for the arguments)."""
+    action = {"type": "ContinuousAction"} if continuous else {"type": "DiscreteMetaAction"}
+    full_config = {"action": action, **(config or {})}
+    gym_env = gymnasium.make("highway-fast-v0", render_mode=render_mode, config=full_config)
+    env = GymParallelEnv(FlattenObservation(gym_env), NAME)
+    return env
 
 
-def parallel_env(continuous: bool = True, render_mode: str | None = None, config: dict | None = None) -> raw_env:
-    return raw_env(continuous=continuous, render_mode=render_mode, config=config)
+def raw_env(continuous: bool = True, render_mode: str | None = None, config: dict | None = None) -> AECEnv:
+    """The AEC env: ``parallel_to_aec(parallel_env(...))``."""
+    return raw_aec(parallel_env(continuous=continuous, render_mode=render_mode, config=config))
 
 
-def env(continuous: bool = True, render_mode: str | None = None, config: dict | None = None):
-    """AEC version (PettingZoo convention)."""
-    return parallel_to_aec(parallel_env(continuous=continuous, render_mode=render_mode, config=config))
+def env(continuous: bool = True, render_mode: str | None = None, config: dict | None = None) -> AECEnv:
+    """The AEC env with PettingZoo's standard wrappers."""
+    return wrapped_aec(parallel_env(continuous=continuous, render_mode=render_mode, config=config))

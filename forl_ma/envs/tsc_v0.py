@@ -1,38 +1,59 @@
 """``tsc_v0``: traffic-signal control on **any** SUMO network with traffic lights.
 
+Agents
+    One per traffic light with a green phase (agent id = SUMO tls id; ``tls_ids=`` picks a
+    subset), in id order.
+Action space
+    ``Discrete(n_green)`` per light: the index of the green phase wanted next, the greens
+    taken from the network's own program. A change shows yellow (default: the network's own
+    yellow duration) and ``all_red_time`` s of all-red; ``infos[agent]["action_mask"]`` is
+    present when ``min_green > 0`` or a transition outlasts ``delta_t``, and a forbidden
+    action rejects the whole step (nothing applied).
+Observation space
+    ``Box(0, 1, (n_green + 2 + n_approaches + n_lanes * n_cells,), float32)`` per light with
+    ``observation="default"`` (:class:`forl_ma.envs.tsc.observations.DefaultObservation`);
+    another registered name or an import path ``"pkg.mod:name"`` replaces it.
+Reward
+    ``reward="paper"``: ``scale · (waiting + braking + 0.1·co2)`` per light and decision
+    (:mod:`forl_ma.envs.tsc.rewards`), or a registered / imported reward function.
+Episode end
+    Truncation of all agents after ``episode_seconds`` (after ``warmup_seconds``); never
+    termination. ``infos[agent]["episode_metrics"]`` at the end (see
+    :mod:`forl_ma.envs.tsc.parallel_env`).
+Arguments
+    ``net_file`` (required), ``route_file`` or ``demand``, and every other field of
+    :class:`forl_ma.envs.tsc.config.TrafficConfig` as a keyword; ``glosa=`` adds GLOSA
+    vehicles. ``yellow_time`` defaults to the network's own yellow duration here.
+Version history
+    v0: initial release.
+
 >>> from forl_ma.envs import tsc_v0
 >>> env = tsc_v0.parallel_env(net_file="my.net.xml", route_file="my.rou.xml", seed=0)
-
-One agent per traffic light (agent id = tls id), ``Discrete(n_green)`` actions taken from
-the network's own program, lanes from its ``controlledLinks``. All keyword options of
-:class:`forl_ma.envs.tsc.TSCParallelEnv` apply; ``yellow_time`` defaults to the network's
-own yellow duration here.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from pettingzoo.utils.conversions import parallel_to_aec
+from pettingzoo import AECEnv
 
+from forl_ma.envs.pettingzoo_api import raw_aec, wrapped_aec
 from forl_ma.envs.tsc.parallel_env import TSCParallelEnv
 
-
-class raw_env(TSCParallelEnv):  # noqa: N801 - PettingZoo naming convention
-    """:class:`TSCParallelEnv` under the name ``tsc_v0``."""
-
-    metadata = {"name": "tsc_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True}
-
-    def __init__(self, net_file: str, route_file: str | None = None, **kwargs: Any) -> None:
-        kwargs.setdefault("yellow_time", None)
-        super().__init__(net_file, route_file, **kwargs)
+metadata = dict(TSCParallelEnv.metadata)
 
 
-def parallel_env(**kwargs: Any) -> raw_env:
+def parallel_env(**kwargs: Any) -> TSCParallelEnv:
     """The parallel env (all options as keyword arguments; picklable as a factory)."""
-    return raw_env(**kwargs)
+    kwargs.setdefault("yellow_time", None)
+    return TSCParallelEnv(**kwargs)
 
 
-def env(**kwargs: Any):
-    """AEC version (``parallel_to_aec``) of :func:`parallel_env`."""
-    return parallel_to_aec(parallel_env(**kwargs))
+def raw_env(**kwargs: Any) -> AECEnv:
+    """The AEC env: ``parallel_to_aec(parallel_env(**kwargs))``."""
+    return raw_aec(parallel_env(**kwargs))
+
+
+def env(**kwargs: Any) -> AECEnv:
+    """The AEC env with PettingZoo's standard wrappers."""
+    return wrapped_aec(parallel_env(**kwargs))

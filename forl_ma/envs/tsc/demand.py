@@ -23,11 +23,13 @@ Accepted ``demand`` specifications (see :func:`demand_function`):
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
 from typing import Union
-from xml.sax.saxutils import quoteattr
 
 import sumolib
+
+from forl_ma.utils.atomic import write_text_atomic
 
 DemandFn = Callable[[float, int, str], float]
 DemandSpec = Union[float, int, str, Mapping[str, float], DemandFn]
@@ -86,17 +88,28 @@ def fringe_edges(net: sumolib.net.Net) -> tuple[list[str], list[str]]:
     return sorted(entries), sorted(exits)
 
 
-def write_route_file(
+def route_file_xml(
     net_file: str,
-    out_file: str,
     demand: DemandSpec = "paper",
     *,
     end_s: float = 3600.0,
     interval_s: float = 300.0,
-) -> list[str]:
-    """Write fringe-to-fringe ``<flow>`` elements for ``demand`` to ``out_file``.
+) -> tuple[ET.ElementTree, list[str]]:
+    """SUMO ``<routes>`` with fringe-to-fringe ``<flow>`` elements for ``demand``.
 
-    Returns the approach (entry edge) ids in the order used as ``approach_index``.
+    Args:
+        net_file: the SUMO network.
+        demand: veh/h per approach (see :func:`demand_function`).
+        end_s: end of the demand [s]; flows are cut into ``interval_s`` blocks.
+        interval_s: length of a block of constant demand [s].
+
+    Returns:
+        ``(tree, entries)``: the XML tree and the approach (entry edge) ids in the order used
+        as ``approach_index``.
+
+    Raises:
+        ValueError: no fringe edges, a negative demand, or more than one vehicle per second
+            per route.
     """
     fn = demand_function(demand)
     net = sumolib.net.readNet(net_file)
@@ -107,7 +120,8 @@ def write_route_file(
     for e in entries:
         origin = net.getEdge(e).getFromNode().getID()
         pairs[e] = [x for x in exits if net.getEdge(x).getToNode().getID() != origin]
-    lines = ["<routes>", '    <vType id="car" vClass="passenger"/>']
+    root = ET.Element("routes")
+    ET.SubElement(root, "vType", id="car", vClass="passenger")
     n_blocks = max(1, int(math.ceil(end_s / interval_s)))
     for b in range(n_blocks):
         begin, end = b * interval_s, min((b + 1) * interval_s, end_s)
@@ -122,12 +136,25 @@ def write_route_file(
             if p > 1.0:
                 raise ValueError(f"demand {vph} veh/h on {e!r} exceeds one vehicle per second per route")
             for x in dests:
-                lines.append(
-                    f"    <flow id={quoteattr(f'{e}__{x}__{b}')} type=\"car\" from={quoteattr(e)} "
-                    f"to={quoteattr(x)} begin=\"{begin:g}\" end=\"{end:g}\" probability=\"{p:.6f}\" "
-                    'departLane="best" departSpeed="max"/>'
-                )
-    lines.append("</routes>")
-    with open(out_file, "w", encoding="utf-8") as fh:
-        fh.write("\n".join(lines) + "\n")
+                ET.SubElement(root, "flow", {
+                    "id": f"{e}__{x}__{b}", "type": "car", "from": e, "to": x, "begin": f"{begin:g}",
+                    "end": f"{end:g}", "probability": f"{p:.6f}", "departLane": "best", "departSpeed": "max"})
+    return ET.ElementTree(root), entries
+
+
+def write_route_file(
+    net_file: str,
+    out_file: str,
+    demand: DemandSpec = "paper",
+    *,
+    end_s: float = 3600.0,
+    interval_s: float = 300.0,
+) -> list[str]:
+    """Write :func:`route_file_xml` to ``out_file`` (atomically).
+
+    Returns the approach (entry edge) ids in the order used as ``approach_index``.
+    """
+    tree, entries = route_file_xml(net_file, demand, end_s=end_s, interval_s=interval_s)
+    ET.indent(tree, space="    ")
+    write_text_atomic(out_file, ET.tostring(tree.getroot(), encoding="unicode") + "\n")
     return entries

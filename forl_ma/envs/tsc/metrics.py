@@ -16,6 +16,8 @@ import xml.etree.ElementTree as ET
 from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass
 
+from forl_ma.envs.tsc.measurements import NetworkCounters
+
 
 @dataclass(frozen=True)
 class VehicleRecord:
@@ -94,3 +96,37 @@ def summarize_by(records: Iterable[VehicleRecord],
     for r in records:
         groups.setdefault(group(r), []).append(r)
     return {g: summarize(rs) for g, rs in groups.items()}
+
+
+def running_metrics(counters: NetworkCounters) -> dict[str, float]:
+    """``info["metrics"]``: the running counts since reset (network-wide, lane counters).
+
+    Returns ``departed``, ``arrived``, ``teleports`` [vehicles], ``waiting_veh_s`` [veh·s] and
+    ``co2_kg`` [kg] on the controlled incoming lanes, ``network_co2_kg`` [kg] and
+    ``running_mean_waiting_s`` = waiting_veh_s / departed [s].
+    """
+    c = counters
+    return {
+        "departed": float(c.departed), "arrived": float(c.arrived),
+        "teleports": float(c.teleports), "waiting_veh_s": float(c.waiting_veh_s),
+        "co2_kg": c.co2_mg / 1e6,
+        "network_co2_kg": c.network_co2_mg / 1e6,
+        "running_mean_waiting_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
+    }
+
+
+def counter_episode_metrics(counters: NetworkCounters) -> dict[str, float]:
+    """Episode metrics without trip records (``vehicle_records=False``), from the lane counters.
+
+    ``mean_waiting_time_s`` = halting vehicle-seconds on the controlled incoming lanes /
+    vehicles inserted [s]; what the counters cannot know (stops, CO2, travel time, time loss)
+    is NaN. Same keys as :func:`summarize`.
+    """
+    c = counters
+    return {
+        "vehicles": float(c.departed), "throughput": float(c.arrived),
+        "mean_waiting_time_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
+        "stops_per_vehicle": float("nan"), "total_co2_kg": float("nan"),
+        "mean_travel_time_s": float("nan"), "mean_time_loss_s": float("nan"),
+        "teleports": float(c.teleports),
+    }

@@ -1,11 +1,14 @@
 """Observation functions: ``obs = fn(signal, measurement)`` with ``fn.space(signal)``.
 
-Replace the default by any object with the same two methods (``observation_fn=`` of the env).
+Any object with the two methods of :class:`ObservationFunction` can replace the default; name
+it in the env's ``observation=`` (a registered name, an import path ``"pkg.mod:name"`` or the
+object itself, see :mod:`forl_ma.envs.tsc.components`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from gymnasium import spaces
@@ -14,6 +17,17 @@ from forl_ma.envs.tsc.measurements import SignalMeasurement
 from forl_ma.envs.tsc.traffic_signal import TrafficSignal
 
 VEHICLE_SPACING_M = 7.5  #: jam spacing used for lane capacity (5 m car + 2.5 m gap)
+
+
+@runtime_checkable
+class ObservationFunction(Protocol):
+    """What the env asks of an observation function (one instance serves every light)."""
+
+    def space(self, signal: TrafficSignal) -> spaces.Box:
+        """The observation space of ``signal`` (fixed for the env's lifetime)."""
+
+    def __call__(self, signal: TrafficSignal, measurement: SignalMeasurement) -> np.ndarray:
+        """The observation of ``signal`` at a decision, inside :meth:`space`."""
 
 
 class DefaultObservation:

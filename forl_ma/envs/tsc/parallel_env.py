@@ -1,11 +1,20 @@
-"""The generic traffic-signal PettingZoo ``ParallelEnv`` over any SUMO network.
+"""The generic traffic-signal PettingZoo ``ParallelEnv`` over any SUMO network: a thin shell.
 
 One agent per traffic light (agent id = SUMO tls id); a decision every ``delta_t`` s;
 SUMO is stepped one second at a time inside a decision, with optional listeners called
 after every simulated second (the GLOSA hook). Episodes only truncate (at
-``episode_seconds``), never terminate. See :mod:`forl_ma.envs.tsc.traffic_signal` for the
-action/transition rule, :mod:`~forl_ma.envs.tsc.observations`, :mod:`~forl_ma.envs.tsc.rewards`
-and :mod:`~forl_ma.envs.tsc.metrics` for what the agents see and what is reported.
+``episode_seconds``), never terminate. The pieces, one job each:
+
+- :class:`~forl_ma.envs.tsc.config.TrafficConfig` — every setting, frozen and validated;
+- :class:`~forl_ma.envs.tsc.scenario_files.ScenarioFiles` — generated SUMO XML (demand routes,
+  actuated programs) in a temporary folder; :func:`~forl_ma.envs.tsc.sumo_command.sumo_command`
+  — the SUMO command line;
+- :func:`~forl_ma.envs.tsc.actions.validate_actions` — the whole action dict checked before
+  any of it is applied (a rejected step changes nothing);
+- :class:`~forl_ma.envs.tsc.traffic_signal.TrafficSignal` and
+  :mod:`~forl_ma.envs.tsc.signal_rules` — the lights and the phase-change rule;
+- observation / reward functions (:mod:`~forl_ma.envs.tsc.components`), measurements,
+  :mod:`~forl_ma.envs.tsc.metrics`, :mod:`~forl_ma.envs.tsc.rendering`.
 
 ``infos[agent]`` at every step:
 
@@ -15,9 +24,7 @@ and :mod:`~forl_ma.envs.tsc.metrics` for what the agents see and what is reporte
 - ``reward_terms`` {``waiting`` [veh·s], ``braking`` [m/s²], ``co2`` [g]} (all ≤ 0);
 - ``incoming_halting``, ``incoming_vehicles`` (aligned with ``signal.incoming_lanes``),
   ``outgoing_vehicles`` (``signal.outgoing_lanes``) — used by scripted controllers;
-- ``metrics``: running counts since reset (``departed``, ``arrived``, ``teleports``,
-  ``waiting_veh_s`` and ``co2_kg`` on the controlled incoming lanes, ``network_co2_kg``,
-  ``running_mean_waiting_s`` = waiting_veh_s / departed);
+- ``metrics``: running counts since reset (:func:`~forl_ma.envs.tsc.metrics.running_metrics`);
 - at truncation also ``episode_metrics`` (network-wide, from SUMO's tripinfo device, read as
   vehicles arrive by :class:`~forl_ma.envs.tsc.trips.TripRecorder`, see
   :func:`forl_ma.envs.tsc.metrics.summarize`): ``mean_waiting_time_s``, ``total_co2_kg``,
@@ -28,193 +35,83 @@ and :mod:`~forl_ma.envs.tsc.metrics` for what the agents see and what is reporte
 from __future__ import annotations
 
 import os
-import shutil
-import tempfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from forl_ma.envs.tsc.demand import DemandSpec, write_route_file
+from forl_ma.envs.tsc.actions import validate_actions
+from forl_ma.envs.tsc.components import resolve_observation, resolve_reward
+from forl_ma.envs.tsc.config import SUMO_PROGRAMS, TrafficConfig
 from forl_ma.envs.tsc.measurements import LaneSampler, SignalMeasurement
-from forl_ma.envs.tsc.metrics import VehicleRecord, parse_tripinfo, summarize
-from forl_ma.envs.tsc.network import NetworkError, build_signals, read_net
-from forl_ma.envs.tsc.observations import DefaultObservation
-from forl_ma.envs.tsc.rewards import DEFAULT_WEIGHTS, reward_terms, weighted_reward
+from forl_ma.envs.tsc.metrics import (VehicleRecord, counter_episode_metrics, parse_tripinfo, running_metrics,
+                                      summarize)
+from forl_ma.envs.tsc.network import build_signals, read_net
+from forl_ma.envs.tsc.rendering import TopDownRenderer
+from forl_ma.envs.tsc.rewards import reward_terms
+from forl_ma.envs.tsc.scenario_files import ACTUATED_PROGRAM_ID, ScenarioFiles
 from forl_ma.envs.tsc.simulation import Simulation, SimulationError
+from forl_ma.envs.tsc.sumo_command import sumo_command
 from forl_ma.envs.tsc.traffic_signal import TrafficSignal
-from forl_ma.envs.tsc.trips import SUMO_ARGS as TRIP_RECORDER_ARGS, TripRecorder
+from forl_ma.envs.tsc.trips import TripRecorder
+
+__all__ = ["ACTUATED_PROGRAM_ID", "SUMO_PROGRAMS", "StepListener", "TSCParallelEnv"]
 
 StepListener = Callable[["TSCParallelEnv"], Any]
-SUMO_PROGRAMS = ("static", "actuated")
-ACTUATED_PROGRAM_ID = "forl_actuated"
+_NO_TERMS = {"waiting": 0.0, "braking": 0.0, "co2": 0.0}
+#: old keyword names still accepted (same meaning as the config fields they map to)
+_ALIASES = {"observation_fn": "observation", "reward_fn": "reward"}
 
 
 class TSCParallelEnv(ParallelEnv):
     """Traffic-signal control on a SUMO network (PettingZoo parallel API).
 
-    Parameters
-    ----------
-    net_file, route_file:
-        SUMO ``.net.xml`` and ``.rou.xml``. ``route_file`` may be omitted if ``demand``
-        is given (fringe-to-fringe flows are then generated, see :mod:`.demand`).
-    demand:
-        Demand specification (veh/h per approach; number, profile name, mapping or callable);
-        overrides ``route_file``.
-    seed:
-        SUMO ``--seed`` of the first episode; later episodes use ``seed + k`` unless
-        ``reset(seed=...)`` is given. Same seed → identical observations and rewards.
-    begin_seconds:
-        SUMO ``--begin`` [s] (e.g. 25200 for RESCO's cologne maps whose routes start at 7:00).
-    episode_seconds:
-        Simulated seconds per episode (truncation), after ``warmup_seconds``.
-    delta_t, yellow_time, all_red_time, min_green:
-        Decision period and transition timings [s]; ``yellow_time=None`` takes the
-        network's own yellow duration.
-    obs_distance_m, cell_length_m:
-        Cell-occupancy range and cell size [m] of the default observation.
-    reward_weights, reward_scale, reward_fn:
-        Default reward ``reward_scale · Σ w_k term_k`` (:mod:`.rewards`); or a custom
-        ``reward_fn(terms: dict, measurement) -> float``.
-    observation_fn:
-        Object with ``space(signal) -> Box`` and ``__call__(signal, measurement) -> ndarray``.
-    backend:
-        ``"libsumo"`` (default, one simulation per process) or ``"traci"``.
-    render_mode:
-        ``None`` or ``"human"`` (sumo-gui; needs ``backend="traci"`` and a display).
-    sumo_programs:
-        ``{tls_id: "static" | "actuated"}``: lights run by SUMO instead of the actions
-        (baselines): ``"static"`` = the network's fixed-time program, ``"actuated"`` = an
-        actuated program built from it (gap-based, minDur 5 s, maxDur 2× the green).
-        Their actions are validated but not applied; ``infos`` report what SUMO shows.
-    co2:
-        How CO2 is measured (SUMO's emission model, every simulated second, lane/edge getters):
-        ``"all"`` (default) every lane of the network, giving the episode's ``total_co2_kg``;
-        ``"incoming"`` only the controlled incoming lanes (reward term; ``total_co2_kg`` NaN);
-        ``"none"`` no CO2 at all (reward term 0; fastest, like sumo-rl's default).
-    vehicle_records:
-        Record every vehicle's trip with SUMO's tripinfo device (waiting time, stops, ...),
-        the source of the episode metrics (read through libsumo as vehicles arrive, see
-        :mod:`.trips`; no output file). ``False`` saves that; the episode metrics
-        then come from the lane counters (``mean_waiting_time_s`` = halting vehicle-seconds
-        on the controlled incoming lanes / vehicles inserted; ``stops_per_vehicle`` NaN).
-    emissions_device:
-        Also enable SUMO's emissions device so every :class:`VehicleRecord` carries its own
-        CO2 (needed to split CO2 by vehicle group; ``total_co2_kg`` then comes from the
-        records). It computes all HBEFA pollutants for every vehicle: about 2x slower SUMO.
-    time_to_teleport:
-        SUMO ``--time-to-teleport`` [s] (-1 disables teleports).
-    tls_ids:
-        Control only these lights (default: every light with a green phase).
-    additional_files, sumo_args:
-        Extra ``-a`` files and raw SUMO options.
-    glosa:
-        ``None``, a :class:`forl_ma.glosa.GlosaConfig` or a plain dict of its fields: equip
-        vehicles with GLOSA speed advice built from what the lights announce on
-        ``env.forecast_channel`` (see :func:`forl_ma.glosa.attach_glosa`); episode metrics
-        then also come split by equipped / unequipped vehicles.
+    Args:
+        net_file, route_file: SUMO ``.net.xml`` and ``.rou.xml`` (``route_file`` may be omitted
+            when ``demand`` is given).
+        config: a ready :class:`~forl_ma.envs.tsc.config.TrafficConfig` (then no other
+            settings may be given).
+        glosa: None, a :class:`forl_ma.glosa.GlosaConfig` or a plain dict of its fields: equip
+            vehicles with GLOSA speed advice built from what the lights announce on
+            ``env.forecast_channel`` (see :func:`forl_ma.glosa.attach_glosa`); episode metrics
+            then also come split by equipped / unequipped vehicles.
+        **settings: any :class:`TrafficConfig` field (``delta_t=3``, ``co2="none"``, ...; units
+            and meaning there); ``observation_fn`` / ``reward_fn`` are accepted for
+            ``observation`` / ``reward``.
+
+    Raises:
+        TypeError: an unknown keyword argument.
+        ValueError: an invalid setting (the message names it).
+        NetworkError: a missing or malformed network / route / additional file.
     """
 
     metadata = {"name": "tsc_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True}
 
-    def __init__(
-        self,
-        net_file: str,
-        route_file: str | None = None,
-        *,
-        demand: DemandSpec | None = None,
-        seed: int = 0,
-        begin_seconds: int = 0,
-        episode_seconds: int = 3600,
-        warmup_seconds: int = 0,
-        delta_t: int = 3,
-        yellow_time: int | None = 3,
-        all_red_time: int = 0,
-        min_green: int = 0,
-        obs_distance_m: float = 100.0,
-        cell_length_m: float = 10.0,
-        reward_weights: Mapping[str, float] | None = None,
-        reward_scale: float = 1.0,
-        reward_fn: Callable[[dict, SignalMeasurement], float] | None = None,
-        observation_fn: Any = None,
-        backend: str = "libsumo",
-        render_mode: str | None = None,
-        sumo_programs: Mapping[str, str] | None = None,
-        co2: str = "all",
-        vehicle_records: bool = True,
-        emissions_device: bool = False,
-        time_to_teleport: float = 300,
-        tls_ids: Sequence[str] | None = None,
-        additional_files: Sequence[str] = (),
-        sumo_args: Sequence[str] = (),
-        glosa: Any = None,
-    ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if render_mode == "human" and backend != "traci":
-            raise ValueError('render_mode="human" opens sumo-gui, which needs backend="traci"')
-        if backend not in ("libsumo", "traci"):
-            raise ValueError(f"backend must be 'libsumo' or 'traci', got {backend!r}")
-        if int(episode_seconds) != episode_seconds or episode_seconds < 1:
-            raise ValueError(f"episode_seconds must be a positive integer, got {episode_seconds!r}")
-        if int(warmup_seconds) != warmup_seconds or warmup_seconds < 0:
-            raise ValueError(f"warmup_seconds must be a non-negative integer, got {warmup_seconds!r}")
-        self.render_mode = render_mode
-        self.backend = backend
-        self.net_file = os.path.abspath(os.fspath(net_file))
-        self.episode_seconds = int(episode_seconds)
-        if int(begin_seconds) != begin_seconds or begin_seconds < 0:
-            raise ValueError(f"begin_seconds must be a non-negative integer, got {begin_seconds!r}")
-        self.begin_seconds = int(begin_seconds)
-        self.warmup_seconds = int(warmup_seconds)
-        self.delta_t = int(delta_t)
-        self.co2 = co2
-        self.emissions_device = bool(emissions_device)
-        self.vehicle_records_enabled = bool(vehicle_records)
-        if emissions_device and not vehicle_records:
-            raise ValueError("emissions_device=True needs vehicle_records=True (CO2 is stored in the records)")
-        self.time_to_teleport = time_to_teleport
-        self.reward_weights = dict(DEFAULT_WEIGHTS if reward_weights is None else reward_weights)
-        self.reward_scale = float(reward_scale)
-        self.reward_fn = reward_fn
-        self.observation_fn = observation_fn or DefaultObservation(obs_distance_m, cell_length_m)
-        self.sumo_args = [str(a) for a in sumo_args]
-        self._tmpdir: str | None = None
+    def __init__(self, net_file: str | None = None, route_file: str | None = None, *,
+                 config: TrafficConfig | None = None, glosa: Any = None, **settings: Any) -> None:
+        self.config = cfg = self._build_config(net_file, route_file, config, settings)
+        self.render_mode = cfg.render_mode
+        self.backend = cfg.backend
+        self.net_file = cfg.net_file
+        self.begin_seconds, self.episode_seconds = cfg.begin_seconds, cfg.episode_seconds
+        self.warmup_seconds, self.delta_t = cfg.warmup_seconds, int(cfg.delta_t)
+        self.co2 = cfg.co2
+        self.sumo_programs = dict(cfg.sumo_programs)
 
-        net = read_net(self.net_file)
-        self._net = net
-        self._renderer = None
+        self._net = read_net(cfg.net_file)
         #: agent id → :class:`TrafficSignal` (static description + per-episode dynamics).
         self.signals: dict[str, TrafficSignal] = build_signals(
-            net, self.net_file, tls_ids=tls_ids, delta_t=delta_t, yellow_time=yellow_time,
-            all_red_time=all_red_time, min_green=min_green,
+            self._net, cfg.net_file, tls_ids=cfg.tls_ids, delta_t=cfg.delta_t, yellow_time=cfg.yellow_time,
+            all_red_time=cfg.all_red_time, min_green=cfg.min_green,
         )
-        self.sumo_programs = dict(sumo_programs or {})
-        for tid, prog in self.sumo_programs.items():
+        for tid in self.sumo_programs:
             if tid not in self.signals:
                 raise ValueError(f"sumo_programs names unknown traffic light {tid!r}; lights: {sorted(self.signals)}")
-            if prog not in SUMO_PROGRAMS:
-                raise ValueError(f"sumo_programs[{tid!r}] must be one of {SUMO_PROGRAMS}, got {prog!r}")
-
-        self._demand = demand
-        if demand is not None:
-            self.route_file = ""
-            self._write_demand()
-        elif route_file is None:
-            raise ValueError("give route_file=... or demand=... (no traffic otherwise)")
-        else:
-            self.route_file = os.path.abspath(os.fspath(route_file))
-            if not os.path.isfile(self.route_file):
-                raise NetworkError(f"route file not found: {self.route_file!r}")
-        self.additional_files = [os.path.abspath(os.fspath(f)) for f in additional_files]
-        for f in self.additional_files:
-            if not os.path.isfile(f):
-                raise NetworkError(f"additional file not found: {f!r}")
-        self._user_additional = list(self.additional_files)
-        if "actuated" in self.sumo_programs.values():
-            self.additional_files.append(self._write_actuated_programs())
+        self.files = ScenarioFiles(cfg, self.signals)
+        self.observation_fn = resolve_observation(cfg.observation, cfg)
+        self.reward_fn = resolve_reward(cfg.reward, cfg)
 
         self.possible_agents: list[str] = list(self.signals)
         self.agents: list[str] = []
@@ -223,22 +120,49 @@ class TSCParallelEnv(ParallelEnv):
         #: infos carry ``action_mask`` only when the timings can forbid an action (min_green > 0
         #: or yellow + all-red > delta_t); with the defaults every action is always allowed.
         self._masking = any(s.can_mask for s in self.signals.values())
-        self._base_seed = int(seed)
+        self._base_seed = int(cfg.seed)
         self._episode = 0
-        self._sampler = LaneSampler(self.signals.values(), co2=co2)
+        self._sampler = LaneSampler(self.signals.values(), co2=cfg.co2)
         #: reads the trip records while SUMO runs (not with the emissions device: file instead)
-        self._trips = TripRecorder() if vehicle_records and not emissions_device else None
+        self._trips = TripRecorder() if cfg.vehicle_records and not cfg.emissions_device else None
+        self._renderer: TopDownRenderer | None = None
         self.sim: Simulation | None = None
         self._step_listeners: list[StepListener] = []
         self._reset_listeners: list[StepListener] = []
         self._end_time = 0.0
         self.vehicle_records: list[VehicleRecord] = []
         self.episode_metrics: dict[str, float] | None = None
-        # GLOSA vehicles that read the lights' announcements (forl_ma.glosa); also sets
-        # self.forecast_channel, into which a FoRL wrapper publishes.
-        from forl_ma.glosa.attach import attach_glosa  # lazy: the glosa package imports this module
+
+        # ---- GLOSA wiring (one block; forl_ma.glosa.attach owns it) -------------------------
+        # Vehicles that read the lights' announcements; also sets self.forecast_channel, into
+        # which a FoRL wrapper publishes. Lazy import: the glosa package imports this module.
+        from forl_ma.glosa.attach import attach_glosa
 
         self.glosa = attach_glosa(self, glosa) if glosa is not None else None
+        # ---- end of GLOSA wiring -------------------------------------------------------------
+
+    @staticmethod
+    def _build_config(net_file, route_file, config, settings) -> TrafficConfig:
+        if config is not None:
+            if not isinstance(config, TrafficConfig):
+                raise TypeError(f"config must be a TrafficConfig, got {type(config).__name__}")
+            if net_file is not None or route_file is not None or settings:
+                raise TypeError("give either config=... or the settings as keyword arguments, not both")
+            return config
+        for old, new in _ALIASES.items():
+            if old in settings:
+                if new in settings:
+                    raise TypeError(f"give {new}=... or {old}=..., not both")
+                value = settings.pop(old)
+                if value is not None:
+                    settings[new] = value
+        unknown = sorted(set(settings) - set(TrafficConfig.field_names()))
+        if unknown:
+            raise TypeError(f"unknown keyword arguments {unknown}; the env accepts "
+                            f"{sorted(TrafficConfig.field_names()) + ['config', 'glosa']}")
+        if net_file is None:
+            raise TypeError("net_file is required (a SUMO .net.xml)")
+        return TrafficConfig(net_file=net_file, route_file=route_file, **settings)
 
     # ------------------------------------------------------------------ spaces
     def observation_space(self, agent: str) -> spaces.Box:
@@ -246,6 +170,11 @@ class TSCParallelEnv(ParallelEnv):
 
     def action_space(self, agent: str) -> spaces.Discrete:
         return self._act_spaces[agent]
+
+    @property
+    def route_file(self) -> str:
+        """The route file SUMO reads (given, or generated from ``demand``)."""
+        return self.files.route_file
 
     # ------------------------------------------------------------------ hooks
     def add_step_listener(self, fn: StepListener) -> StepListener:
@@ -278,87 +207,24 @@ class TSCParallelEnv(ParallelEnv):
         """Current simulated time [s] (0 before the first reset)."""
         return self.sim.time if self.sim is not None else 0.0
 
-    # ------------------------------------------------------------------ lifecycle
-    def _workdir(self) -> str:
-        if self._tmpdir is None or not os.path.isdir(self._tmpdir):
-            self._tmpdir = tempfile.mkdtemp(prefix="forl_tsc_")
-        return self._tmpdir
-
-    def _write_demand(self) -> None:
-        self.route_file = os.path.join(self._workdir(), "demand.rou.xml")
-        write_route_file(self.net_file, self.route_file, self._demand,
-                         end_s=float(self.begin_seconds + self.warmup_seconds + self.episode_seconds))
-
-    def _ensure_files(self) -> None:
-        """Re-create generated files if :meth:`close` removed them (reset after close)."""
-        if self._demand is not None and not os.path.isfile(self.route_file):
-            self._write_demand()
-        if "actuated" in self.sumo_programs.values() and not all(map(os.path.isfile, self.additional_files)):
-            self.additional_files = self._user_additional + [self._write_actuated_programs()]
-
-    def _write_actuated_programs(self) -> str:
-        path = os.path.join(self._workdir(), "actuated.add.xml")
-        lines = ["<additional>"]
-        for tid, prog in self.sumo_programs.items():
-            if prog != "actuated":
-                continue
-            sig = self.signals[tid]
-            lines.append(f'    <tlLogic id="{tid}" programID="{ACTUATED_PROGRAM_ID}" type="actuated" offset="0">')
-            for ph in sig.fixed_program:
-                if ph.state in sig.green_phases:
-                    lo, hi = min(5.0, ph.duration), max(2.0 * ph.duration, 10.0)
-                    lines.append(f'        <phase duration="{ph.duration:g}" minDur="{lo:g}" maxDur="{hi:g}" state="{ph.state}"/>')
-                else:
-                    lines.append(f'        <phase duration="{ph.duration:g}" state="{ph.state}"/>')
-            lines.append("    </tlLogic>")
-        lines.append("</additional>")
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(lines) + "\n")
-        return path
-
-    def _sumo_cmd(self, seed: int) -> list[str]:
-        # one file, overwritten by every episode's SUMO (parsed when the episode ends)
-        self._tripinfo = os.path.join(self._workdir(), "tripinfo.xml")
-        args = ["-n", self.net_file, "-r", self.route_file, "--seed", str(seed),
-                "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
-                "--time-to-teleport", str(self.time_to_teleport), "--begin", str(self.begin_seconds)]
-        if self.emissions_device:  # per-vehicle CO2 is only in the tripinfo file
-            args += ["--tripinfo-output", self._tripinfo, "--tripinfo-output.write-unfinished", "true",
-                     "--device.emissions.probability", "1"]
-        elif self.vehicle_records_enabled:  # (options the user set in sumo_args win: SUMO rejects repeats)
-            opts = list(TRIP_RECORDER_ARGS)
-            args += [x for k, v in zip(opts[::2], opts[1::2]) if k not in self.sumo_args for x in (k, v)]
-        if self.additional_files:
-            args += ["-a", ",".join(self.additional_files)]
-        if self.render_mode == "human":
-            args += ["--start", "true", "--quit-on-end", "true"]
-        return args + self.sumo_args
-
+    # ------------------------------------------------------------------ reset
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start a fresh simulation; returns ``(observations, infos)`` at ``warmup_seconds``."""
         self._close_sim()
-        self._ensure_files()
+        self.files.ensure()
         if seed is not None:
             self._base_seed, self._episode = int(seed), 0
         episode_seed = self._base_seed + self._episode
-        self.sim = Simulation(self._sumo_cmd(episode_seed), backend=self.backend,
+        self.sim = Simulation(sumo_command(self.config, self.files, episode_seed), backend=self.backend,
                               gui=self.render_mode == "human")
         self._episode += 1
         self.vehicle_records, self.episode_metrics = [], None
-        conn = self.sim.conn
         try:
-            now = self.sim.time
-            for tid, sig in self.signals.items():
-                prog = self.sumo_programs.get(tid)
-                pid = ACTUATED_PROGRAM_ID if prog == "actuated" else sig.program_id
-                sig.bind(conn, now, external=prog, program_id=pid)
-            self._sampler.bind(conn, self.sim.fast)
-            if self._trips is not None:
-                self._trips.bind(self.sim.fast)
+            self._bind(self.sim.time)
             for fn in self._reset_listeners:
                 fn(self)
             self.agents = list(self.possible_agents)
-            self._end_time = now + self.warmup_seconds + self.episode_seconds
+            self._end_time = self.sim.time + self.warmup_seconds + self.episode_seconds
             for _ in range(self.warmup_seconds):
                 self._advance_one_second()
         except Exception:
@@ -366,9 +232,69 @@ class TSCParallelEnv(ParallelEnv):
             self.agents = []
             raise
         meas = self._measure()
-        obs = {a: self.observation_fn(self.signals[a], meas[a]) for a in self.agents}
-        infos = {a: self._info(a, meas[a], None) for a in self.agents}
-        return obs, infos
+        return self._observe(meas), {a: self._info(a, meas[a], None) for a in self.agents}
+
+    def _bind(self, now: float) -> None:
+        """Attach the lights, the lane sampler and the trip recorder to the new simulation."""
+        conn = self.sim.conn
+        for tid, sig in self.signals.items():
+            prog = self.sumo_programs.get(tid)
+            pid = ACTUATED_PROGRAM_ID if prog == "actuated" else sig.program_id
+            sig.bind(conn, now, external=prog, program_id=pid)
+        self._sampler.bind(conn, self.sim.fast)
+        if self._trips is not None:
+            self._trips.bind(self.sim.fast)
+
+    # ------------------------------------------------------------------ step
+    def step(self, actions: Mapping[str, Any]):
+        """Apply one decision per agent and simulate ``delta_t`` seconds.
+
+        All or nothing: the whole action dict is validated first; a rejected step raises
+        ``ValueError``/``TypeError`` and leaves every light as it was.
+
+        Returns ``(observations, rewards, terminations, truncations, infos)``; truncation
+        (all agents at once) when ``episode_seconds`` have been simulated.
+        """
+        if self.sim is None or not self.sim.running or not self.agents:
+            raise SimulationError("no running episode: call reset() first")
+        decisions = validate_actions(actions, self.agents, self.signals, self.sim.time)
+        self._apply_actions(decisions)
+        meas = self._simulate()
+        agents = list(self.agents)
+        obs = self._observe(meas)
+        rewards, terms = self._reward(meas)
+        infos = {a: self._info(a, meas[a], terms[a]) for a in agents}
+        done = self.sim.time >= self._end_time
+        if done:
+            self._finish_episode(infos)
+        terminations = {a: False for a in agents}
+        truncations = {a: done for a in agents}
+        return obs, rewards, terminations, truncations, infos
+
+    def _apply_actions(self, decisions: Mapping[str, int]) -> None:
+        now = self.sim.time
+        for agent, a in decisions.items():
+            self.signals[agent].apply_action(a, now)
+
+    def _simulate(self) -> dict[str, SignalMeasurement]:
+        """Run up to ``delta_t`` simulated seconds; the lights' measurements at its end."""
+        try:
+            for _ in range(self.delta_t):
+                self._advance_one_second()
+                if self.sim.time >= self._end_time:
+                    break
+            return self._measure()
+        except SimulationError:
+            self.agents = []
+            self._close_sim()
+            raise
+        except Exception as exc:  # a listener or a TraCI call failed: leave no half-run SUMO behind
+            self.agents = []
+            t = self.sim.time if self.sim is not None else float("nan")
+            self._close_sim()
+            if type(exc).__name__ in ("FatalTraCIError", "TraCIException"):
+                raise SimulationError(f"SUMO died or raised at t={t:g} s: {exc}") from exc
+            raise
 
     def _advance_one_second(self) -> None:
         for sig in self.signals.values():
@@ -386,139 +312,61 @@ class TSCParallelEnv(ParallelEnv):
             self.signals[tid].sync_external(self.sim.time)
         return meas
 
-    def _check_actions(self, actions: Mapping[str, Any]) -> dict[str, int]:
-        if not isinstance(actions, Mapping):
-            raise TypeError(f"actions must be a dict {{agent: action}}, got {type(actions).__name__}")
-        unknown = [a for a in actions if a not in self.signals]
-        if unknown:
-            raise ValueError(f"actions for unknown agents {unknown}; agents are {self.agents}")
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(f"no action for agents {missing}: every live agent must act each step")
-        out = {}
-        for agent, act in actions.items():
-            if type(act) is int or isinstance(act, np.integer):  # fast path
-                a = int(act)
-                if not 0 <= a < self._act_spaces[agent].n:
-                    raise ValueError(f"action {a} for agent {agent!r} outside its action space {self._act_spaces[agent]}")
-                out[agent] = a
-                continue
-            arr = np.asarray(act)
-            if arr.shape != () or not np.issubdtype(arr.dtype, np.integer) and not (
-                    np.issubdtype(arr.dtype, np.floating) and float(arr) == int(arr)):
-                raise ValueError(f"action for agent {agent!r} must be an integer, got {act!r}")
-            a = int(arr)
-            if not self._act_spaces[agent].contains(a):
-                raise ValueError(f"action {a} for agent {agent!r} outside its action space {self._act_spaces[agent]}")
-            out[agent] = a
-        return out
+    def _observe(self, meas: Mapping[str, SignalMeasurement]) -> dict[str, np.ndarray]:
+        fn = self.observation_fn
+        return {a: fn(self.signals[a], meas[a]) for a in self.agents}
 
-    def step(self, actions: Mapping[str, Any]):
-        """Apply one decision per agent and simulate ``delta_t`` seconds.
-
-        Returns ``(observations, rewards, terminations, truncations, infos)``; truncation
-        (all agents at once) when ``episode_seconds`` have been simulated.
-        """
-        if self.sim is None or not self.sim.running or not self.agents:
-            raise SimulationError("no running episode: call reset() first")
-        acts = self._check_actions(actions)
-        now = self.sim.time
-        for agent, a in acts.items():
-            self.signals[agent].set_action(a, now)
-        try:
-            for _ in range(self.delta_t):
-                self._advance_one_second()
-                if self.sim.time >= self._end_time:
-                    break
-            meas = self._measure()
-        except SimulationError:
-            self.agents = []
-            self._close_sim()
-            raise
-        except Exception as exc:  # a listener or a TraCI call failed: leave no half-run SUMO behind
-            self.agents = []
-            t = self.sim.time if self.sim is not None else float("nan")
-            self._close_sim()
-            if type(exc).__name__ in ("FatalTraCIError", "TraCIException"):
-                raise SimulationError(f"SUMO died or raised at t={t:g} s: {exc}") from exc
-            raise
-        agents = list(self.agents)
-        obs, rewards, infos = {}, {}, {}
-        for a in agents:
+    def _reward(self, meas: Mapping[str, SignalMeasurement]) -> tuple[dict[str, float], dict[str, dict]]:
+        rewards, terms = {}, {}
+        fn = self.reward_fn
+        for a in self.agents:
             m = meas[a]
-            obs[a] = self.observation_fn(self.signals[a], m)
-            terms = reward_terms(m)
-            if self.reward_fn is not None:
-                rewards[a] = float(self.reward_fn(terms, m))
-            else:
-                rewards[a] = weighted_reward(terms, self.reward_weights, self.reward_scale)
-            infos[a] = self._info(a, m, terms)
-        done = self.sim.time >= self._end_time
-        terminations = {a: False for a in agents}
-        truncations = {a: done for a in agents}
-        if done:
-            self._finish_episode()
-            for a in agents:
-                infos[a]["episode_metrics"] = dict(self.episode_metrics)
-            self.agents = []
-        return obs, rewards, terminations, truncations, infos
+            terms[a] = t = reward_terms(m)
+            rewards[a] = float(fn(t, m))
+        return rewards, terms
 
     def _info(self, agent: str, m: SignalMeasurement, terms: dict | None) -> dict:
         sig = self.signals[agent]
-        c = self._sampler.counters
         info = {
             "sim_time": float(m.now),
             "green_phase": int(sig.green),
             "in_transition": bool(sig.in_transition),
             "signal_state": sig.state,
-            "reward_terms": terms if terms is not None else {"waiting": 0.0, "braking": 0.0, "co2": 0.0},
+            "reward_terms": terms if terms is not None else dict(_NO_TERMS),
             "incoming_halting": m.halting,
             "incoming_vehicles": m.vehicles,
             "outgoing_vehicles": m.outgoing_vehicles,
-            "metrics": {
-                "departed": float(c.departed), "arrived": float(c.arrived),
-                "teleports": float(c.teleports), "waiting_veh_s": float(c.waiting_veh_s),
-                "co2_kg": c.co2_mg / 1e6,
-                "network_co2_kg": c.network_co2_mg / 1e6,
-                "running_mean_waiting_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
-            },
+            "metrics": running_metrics(self._sampler.counters),
         }
         if self._masking:
             info["action_mask"] = sig.action_mask(m.now)
         return info
 
-    def _finish_episode(self) -> None:
-        teleports = self._sampler.counters.teleports
-        c = self._sampler.counters
+    def _finish_episode(self, infos: dict[str, dict]) -> None:
+        """Episode end: close SUMO, compute the episode metrics, put them into ``infos``."""
+        cfg, c = self.config, self._sampler.counters
         if self._trips is not None:
             self.vehicle_records = self._trips.finish(self.sim.time)
         self._close_sim()  # (with the emissions device: flushes tripinfo, write-unfinished, to disk)
-        if self.emissions_device:
-            self.vehicle_records = parse_tripinfo(self._tripinfo)
+        if cfg.emissions_device:
+            self.vehicle_records = parse_tripinfo(self.files.tripinfo)
             try:
-                os.remove(self._tripinfo)
+                os.remove(self.files.tripinfo)
             except OSError:
                 pass
-        if self.vehicle_records_enabled:
-            self.episode_metrics = summarize(self.vehicle_records, teleports=teleports)
+        if cfg.vehicle_records:
+            self.episode_metrics = summarize(self.vehicle_records, teleports=c.teleports)
         else:
-            self.episode_metrics = {
-                "vehicles": float(c.departed), "throughput": float(c.arrived),
-                "mean_waiting_time_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
-                "stops_per_vehicle": float("nan"), "total_co2_kg": float("nan"),
-                "mean_travel_time_s": float("nan"), "mean_time_loss_s": float("nan"),
-                "teleports": float(teleports),
-            }
-        if not self.emissions_device:  # records carry no CO2: use the lane totals
-            self.episode_metrics["total_co2_kg"] = c.network_co2_mg / 1e6 if self.co2 == "all" else float("nan")
-        if self.glosa is not None:  # split by equipped / unequipped vehicles
+            self.episode_metrics = counter_episode_metrics(c)
+        if not cfg.emissions_device:  # records carry no CO2: use the lane totals
+            self.episode_metrics["total_co2_kg"] = c.network_co2_mg / 1e6 if cfg.co2 == "all" else float("nan")
+        if self.glosa is not None:  # GLOSA wiring: split by equipped / unequipped vehicles
             self.episode_metrics.update(self.glosa.episode_metrics(self.vehicle_records))
+        for info in infos.values():
+            info["episode_metrics"] = dict(self.episode_metrics)
+        self.agents = []
 
-    def _close_sim(self) -> None:
-        if self.sim is not None:
-            self.sim.close()
-            self.sim = None
-
+    # ------------------------------------------------------------------ render / close
     def render(self) -> np.ndarray | None:
         """``"human"``: sumo-gui draws itself while the simulation runs; nothing to return.
         ``"rgb_array"``: a headless top-down picture (H, W, 3) uint8 of lanes, vehicles coloured
@@ -526,18 +374,21 @@ class TSCParallelEnv(ParallelEnv):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            from forl_ma.envs.tsc.rendering import TopDownRenderer
-
             self._renderer = TopDownRenderer(self._net)
         return self._renderer.render(self.conn, self.signals)
+
+    def _close_sim(self) -> None:
+        if self.sim is not None:
+            self.sim.close()
+            self.sim = None
 
     def close(self) -> None:
         """Close SUMO (kills the traci child) and delete temporary files. Idempotent."""
         self.agents = []
         self._close_sim()
-        if self._tmpdir is not None:
-            shutil.rmtree(self._tmpdir, ignore_errors=True)
-            self._tmpdir = None
+        files = getattr(self, "files", None)
+        if files is not None:
+            files.cleanup()
 
     def __del__(self) -> None:
         try:

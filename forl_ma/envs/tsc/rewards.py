@@ -16,7 +16,7 @@ Default combination :func:`weighted_reward` with :data:`DEFAULT_WEIGHTS`:
 from __future__ import annotations
 
 from collections.abc import Mapping
-
+from typing import Protocol, runtime_checkable
 
 from forl_ma.envs.tsc.measurements import SignalMeasurement
 
@@ -40,3 +40,27 @@ def weighted_reward(terms: Mapping[str, float], weights: Mapping[str, float] = D
                     scale: float = 1.0) -> float:
     """``scale · Σ_k weights[k] · terms[k]`` (terms missing from ``weights`` count 0)."""
     return float(scale * sum(w * terms.get(k, 0.0) for k, w in weights.items()))
+
+
+@runtime_checkable
+class RewardFunction(Protocol):
+    """What the env asks of a reward function: one light's reward for one decision."""
+
+    def __call__(self, terms: Mapping[str, float], measurement: SignalMeasurement) -> float:
+        """Reward from the light's :func:`reward_terms` and its raw measurement."""
+
+
+class PaperReward:
+    """The paper's reward (appendix A.2): :func:`weighted_reward` of the three terms.
+
+    Args:
+        weights: weight per term (default :data:`DEFAULT_WEIGHTS`).
+        scale: factor on the weighted sum.
+    """
+
+    def __init__(self, weights: Mapping[str, float] = DEFAULT_WEIGHTS, scale: float = 1.0) -> None:
+        self.weights = dict(weights)
+        self.scale = float(scale)
+
+    def __call__(self, terms: Mapping[str, float], measurement: SignalMeasurement) -> float:
+        return weighted_reward(terms, self.weights, self.scale)
