@@ -3,6 +3,7 @@ PettingZoo environments the project did not write (SISL pursuit: discrete, multi
 
 import numpy as np
 import pytest
+from pettingzoo import AECEnv
 from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils import parallel_to_aec
 
@@ -51,6 +52,8 @@ def test_wrapped_env_parallel_and_aec_api(name, feedback):
 
 def test_module_style_and_render_rgb_array():
     for mod in (lunarlander_v0, highway_v0):
+        assert isinstance(mod.raw_env(), AECEnv) and mod.metadata["name"] == mod.NAME
+        api_test(mod.env(), num_cycles=5)
         env = mod.parallel_env(render_mode="rgb_array")
         assert env.metadata["name"] == mod.NAME and env.metadata["name"].endswith("_v0")
         assert env.observation_space("agent_0") is env.observation_space("agent_0")

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from pettingzoo import AECEnv, ParallelEnv
+from pettingzoo.utils.wrappers import AssertOutOfBoundsWrapper, OrderEnforcingWrapper
 from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils import parallel_to_aec
 
@@ -42,6 +44,18 @@ def test_module_conventions():
         assert mod.metadata["is_parallelizable"] is True
         assert "human" in mod.metadata["render_modes"]
         assert callable(mod.env) and callable(mod.parallel_env) and callable(mod.raw_env)
+    for mod in (intersection_v0, grid_v0):
+        par = mod.parallel_env(episode_seconds=9)
+        assert isinstance(par, ParallelEnv) and par.metadata == mod.metadata
+        raw = mod.raw_env(episode_seconds=9)  # PettingZoo: raw_env is the AEC env
+        assert isinstance(raw, AECEnv)
+        assert raw.possible_agents == par.possible_agents
+        wrapped = mod.env(episode_seconds=9)  # with the standard wrappers: misuse is caught
+        assert isinstance(wrapped, OrderEnforcingWrapper) and isinstance(wrapped.env, AssertOutOfBoundsWrapper)
+        with pytest.raises(AssertionError, match="reset"):
+            wrapped.step(0)
+        for e in (par, raw, wrapped):
+            e.close()
     for name in ["intersection_v0", "arterial_v0", "grid_v0", "tsc_v0"]:
         assert name in registry.ENV_MODULES
 
