@@ -1,6 +1,9 @@
 """PettingZoo parallel environments.
 
-Modules in PettingZoo style (each exposes ``env()``, ``parallel_env()`` and ``raw_env``):
+Modules in PettingZoo's convention (:mod:`forl_ma.envs.pettingzoo_api`): each exposes
+``parallel_env(**kwargs)`` (the ParallelEnv), ``raw_env(**kwargs)`` (the AEC env),
+``env(**kwargs)`` (the AEC env with PettingZoo's standard wrappers) and ``metadata``; its
+docstring is the env's manual:
 
 - ``lunarlander_v0``: Gymnasium LunarLander-v3 as a one-agent parallel env (discrete).
 - ``highway_v0``: highway-env's highway-fast-v0 as a one-agent parallel env

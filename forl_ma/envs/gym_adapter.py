@@ -2,7 +2,9 @@
 
 Single-agent tasks are the degenerate one-agent case of the library: the adapter keeps the
 Gymnasium env's spaces, reward, termination, truncation, seeding and ``rgb_array`` rendering
-unchanged and only renames them into PettingZoo's per-agent dictionaries.
+unchanged and only renames them into PettingZoo's per-agent dictionaries. The one-agent env
+modules (``lunarlander_v0``, ``highway_v0``) build their ``parallel_env`` with it and their
+``raw_env`` / ``env`` with :mod:`forl_ma.envs.pettingzoo_api`, as every ``_v0`` module does.
 """
 
 from __future__ import annotations
