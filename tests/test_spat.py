@@ -7,7 +7,14 @@ import pytest
 
 from forl_ma.channels import Forecast
 from forl_ma.envs.tsc.signal_rules import yellow_state
-from forl_ma.glosa.spat import SignalProgram, forecast_segments, forecast_timeline, program_timeline, state_green, time_to_change
+from forl_ma.glosa.spat import (
+    SignalProgram,
+    forecast_segments,
+    forecast_timeline,
+    program_timeline,
+    state_green,
+    time_to_change,
+)
 
 # Two-phase light, 4 links: links 0, 1 green in phase 0; links 2, 3 green in phase 1.
 P1 = SignalProgram(("GGrr", "rrGG"), yellow=2.0, all_red=0.0, step_length=3.0)

@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
+from forl_ma.channels import Forecast
 from forl_ma.envs import intersection_v0
 from forl_ma.envs.tsc.signal_rules import replay_states, states_per_second
 from forl_ma.envs.tsc.traffic_signal import Link, ProgramPhase, TrafficSignal
 from forl_ma.glosa.spat import SignalProgram, forecast_segments, forecast_timeline, state_green
-from forl_ma.channels import Forecast
 
 GREENS = ("GGgrrrrr", "rrrGGgrr", "GrrrrrGG", "rrGrrrGr")  # links shared between phases, 'g' too
 

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 from pettingzoo import AECEnv, ParallelEnv
-from pettingzoo.utils.wrappers import AssertOutOfBoundsWrapper, OrderEnforcingWrapper
 from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils import parallel_to_aec
+from pettingzoo.utils.wrappers import AssertOutOfBoundsWrapper, OrderEnforcingWrapper
+from test_tsc_helpers import GRID2_NET, GRID2_ROU, SINGLE_NET, SINGLE_ROU
 
 from forl_ma.envs import arterial_v0, grid_v0, intersection_v0, registry, tsc_v0
-from test_tsc_helpers import GRID2_NET, GRID2_ROU, SINGLE_NET, SINGLE_ROU
 
 ENVS = {
     "intersection_v0": lambda: intersection_v0.parallel_env(episode_seconds=60),

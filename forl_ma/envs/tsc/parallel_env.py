@@ -46,8 +46,7 @@ from forl_ma.envs.tsc.actions import validate_actions
 from forl_ma.envs.tsc.components import resolve_observation, resolve_reward
 from forl_ma.envs.tsc.config import SUMO_PROGRAMS, TrafficConfig
 from forl_ma.envs.tsc.measurements import LaneSampler, SignalMeasurement
-from forl_ma.envs.tsc.metrics import (VehicleRecord, counter_episode_metrics, parse_tripinfo, running_metrics,
-                                      summarize)
+from forl_ma.envs.tsc.metrics import VehicleRecord, counter_episode_metrics, parse_tripinfo, running_metrics, summarize
 from forl_ma.envs.tsc.network import build_signals, read_net
 from forl_ma.envs.tsc.rendering import TopDownRenderer
 from forl_ma.envs.tsc.rewards import reward_terms
