@@ -2,11 +2,13 @@
 
 import numpy as np
 import pytest
+from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils import parallel_to_aec
+from pettingzoo.utils.wrappers import AssertOutOfBoundsWrapper, OrderEnforcingWrapper
+from test_tsc_helpers import GRID2_NET, GRID2_ROU, SINGLE_NET, SINGLE_ROU
 
 from forl_ma.envs import arterial_v0, grid_v0, intersection_v0, registry, tsc_v0
-from test_tsc_helpers import GRID2_NET, GRID2_ROU, SINGLE_NET, SINGLE_ROU
 
 ENVS = {
     "intersection_v0": lambda: intersection_v0.parallel_env(episode_seconds=60),
@@ -38,10 +40,22 @@ def test_aec_api(name):
 def test_module_conventions():
     for mod, name in [(intersection_v0, "intersection_v0"), (arterial_v0, "arterial_v0"),
                       (grid_v0, "grid_v0"), (tsc_v0, "tsc_v0")]:
-        assert mod.raw_env.metadata["name"] == name
-        assert mod.raw_env.metadata["is_parallelizable"] is True
-        assert "human" in mod.raw_env.metadata["render_modes"]
-        assert callable(mod.env) and callable(mod.parallel_env)
+        assert mod.metadata["name"] == name
+        assert mod.metadata["is_parallelizable"] is True
+        assert "human" in mod.metadata["render_modes"]
+        assert callable(mod.env) and callable(mod.parallel_env) and callable(mod.raw_env)
+    for mod in (intersection_v0, grid_v0):
+        par = mod.parallel_env(episode_seconds=9)
+        assert isinstance(par, ParallelEnv) and par.metadata == mod.metadata
+        raw = mod.raw_env(episode_seconds=9)  # PettingZoo: raw_env is the AEC env
+        assert isinstance(raw, AECEnv)
+        assert raw.possible_agents == par.possible_agents
+        wrapped = mod.env(episode_seconds=9)  # with the standard wrappers: misuse is caught
+        assert isinstance(wrapped, OrderEnforcingWrapper) and isinstance(wrapped.env, AssertOutOfBoundsWrapper)
+        with pytest.raises(AssertionError, match="reset"):
+            wrapped.step(0)
+        for e in (par, raw, wrapped):
+            e.close()
     for name in ["intersection_v0", "arterial_v0", "grid_v0", "tsc_v0"]:
         assert name in registry.ENV_MODULES
 
