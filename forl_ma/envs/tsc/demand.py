@@ -29,7 +29,7 @@ from typing import Union
 
 import sumolib
 
-from forl_ma.utils.atomic import write_text_atomic
+from forl_ma.utils.io import write_text_atomic
 
 DemandFn = Callable[[float, int, str], float]
 DemandSpec = Union[float, int, str, Mapping[str, float], DemandFn]

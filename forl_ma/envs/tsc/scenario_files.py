@@ -1,7 +1,7 @@
 """The SUMO input files an env generates, in one temporary folder: :class:`ScenarioFiles`.
 
 Generated files are SUMO XML built with :mod:`xml.etree.ElementTree` and written atomically
-(:func:`forl_ma.utils.atomic.write_text_atomic`): the route file of a ``demand=`` env
+(:func:`forl_ma.utils.io.write_text_atomic`): the route file of a ``demand=`` env
 (:func:`forl_ma.envs.tsc.demand.route_file_xml`) and the actuated programs of the lights that
 ``sumo_programs`` hands to SUMO's actuated control. :meth:`ScenarioFiles.ensure` re-creates
 them when :meth:`ScenarioFiles.cleanup` (the env's ``close``) removed them, so an env can be
@@ -20,7 +20,7 @@ from forl_ma.envs.tsc.config import TrafficConfig
 from forl_ma.envs.tsc.demand import route_file_xml
 from forl_ma.envs.tsc.network import NetworkError
 from forl_ma.envs.tsc.traffic_signal import TrafficSignal
-from forl_ma.utils.atomic import write_text_atomic
+from forl_ma.utils.io import write_text_atomic
 
 __all__ = ["ACTUATED_PROGRAM_ID", "ScenarioFiles", "actuated_programs_xml"]
 
