@@ -31,7 +31,7 @@ vehicle, mean travel time [s] (GLOSA trades waiting for slower driving), each th
 (± std) over training seeds × evaluation episodes (rows without training: evaluation episodes
 only). GLOSA: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s, no latency (``--glosa`` JSON overrides).
 
-Training uses the team's trainer (``TrainConfig`` / ``train``; 2 worker processes, one SUMO
+Training uses the team's trainer (``RunConfig`` / ``train``; 2 worker processes, one SUMO
 each); episodes are shortened to ``--episode-seconds`` (default 1200 s of the paper's demand
 profile) and rewards scaled by 0.01. Trained runs are cached under ``--out``/runs and
 reused when present. Fine-tuning is ``forl_ma.runs.training.finetune`` (what ``forl-ma
@@ -65,8 +65,11 @@ from pathlib import Path
 
 import numpy as np
 
-from forl_ma.experiments.glosa_table import (FORL_WEIGHTS, GLOSA_DEFAULTS, HORIZON, LABELS, TRAIN_ALGO_KWARGS, evaluate_row,
+from forl_ma.experiments.glosa_table import (GLOSA_DEFAULTS, HORIZON, LABELS, TRAIN_ALGO_KWARGS, evaluate_row,
                                      format_table, plot_rows, row_spec, summarise)
+from forl_ma.envs.spec import EnvSpec
+from forl_ma.forl.spec import ForecastSpec, LossConditioningSpec
+from forl_ma.runs.config import AlgoSpec, RunConfig
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 ROWS = ("ppo", "ppo_glosa", "ppo_glosa_ft", "forl5", "forl5_glosa", "forl5_glosa_ft", "forl2_glosa_ft",
@@ -83,13 +86,13 @@ def algo_kwargs(a) -> dict:
     return {**TRAIN_ALGO_KWARGS, "n_steps": a.n_steps}
 
 
-def base_config(name: str, seed: int, a):
-    from forl_ma.runs.training import TrainConfig
-
+def base_config(name: str, seed: int, a) -> RunConfig:
     forl = name != "ppo"
-    return TrainConfig(env="intersection_v0", env_kwargs=train_kwargs(a), method="rc+lc" if forl else "ppo",
-                       horizon=HORIZON[name], kappa=a.kappa, lam=a.lam, beta=a.beta, timesteps=a.timesteps,
-                       seed=seed, n_envs=a.n_envs, subprocess=True, algo_kwargs=algo_kwargs(a))
+    return RunConfig.for_method(
+        "rc+lc" if forl else "ppo", EnvSpec("intersection_v0", kwargs=train_kwargs(a)),
+        forecast=ForecastSpec(horizon=HORIZON[name], kappa=a.kappa, beta=a.beta) if forl else None,
+        loss=LossConditioningSpec(lam=a.lam) if forl else None, timesteps=a.timesteps,
+        algo=AlgoSpec(seed=seed, n_envs=a.n_envs, subprocess=True, kwargs=algo_kwargs(a)))
 
 
 def get_base(name: str, seed: int, a, log):
@@ -105,7 +108,7 @@ def get_base(name: str, seed: int, a, log):
 
 def get_finetuned(name: str, seed: int, a, glosa: dict, log):
     """The base run fine-tuned ``--ft-timesteps`` under GLOSA, as ``forl-ma finetune RUN
-    --env-kwargs '{"glosa": {...}}'`` runs it."""
+    --glosa '{...}'`` runs it."""
     from forl_ma.runs.training import finetune, load_run
 
     ft_dir = Path(a.out) / "runs" / f"{name}_glosa_ft_s{seed}"
@@ -113,7 +116,7 @@ def get_finetuned(name: str, seed: int, a, glosa: dict, log):
         return load_run(ft_dir)
     get_base(name, seed, a, log)
     t0 = time.time()
-    finetune(Path(a.out) / "runs" / f"{name}_s{seed}", ft_dir, a.ft_timesteps, {"glosa": glosa},
+    finetune(Path(a.out) / "runs" / f"{name}_s{seed}", ft_dir, a.ft_timesteps, glosa=glosa,
              progress_bar=False, print_every_s=60.0)
     log(f"fine-tuned {name} seed {seed} under GLOSA in {time.time() - t0:.0f} s")
     return load_run(ft_dir)
@@ -153,9 +156,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episode-seconds", type=int, default=1200)
     p.add_argument("--n-envs", type=int, default=2)
     p.add_argument("--n-steps", type=int, default=TRAIN_ALGO_KWARGS["n_steps"], help="PPO rollout steps per env copy")
-    p.add_argument("--kappa", type=float, default=FORL_WEIGHTS["kappa"])
-    p.add_argument("--lam", type=float, default=FORL_WEIGHTS["lam"])
-    p.add_argument("--beta", type=float, default=FORL_WEIGHTS["beta"])
+    p.add_argument("--kappa", type=float, default=ForecastSpec.kappa, help="RC weight κ (eq. 8)")
+    p.add_argument("--lam", type=float, default=LossConditioningSpec.lam, help="LC weight λ (eq. 10)")
+    p.add_argument("--beta", type=float, default=ForecastSpec.beta, help="decay β (eq. 8-10)")
     p.add_argument("--glosa", default="{}", help="JSON overrides of the GLOSA config")
     p.add_argument("--tau", type=float, default=0.6, help="confidence threshold of the *_conf row")
     p.add_argument("--plot-window", default="300,600", help="time window [s] of the time-space plots")

@@ -8,14 +8,16 @@ import torch as th
 
 from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
-from forl_ma.runs.training import EnvFactory, TrainConfig, build_vec_env, load_run, train
+from forl_ma.runs.config import ConfigError
+from forl_ma.runs.training import build_vec_env, load_run, train
+from tests.configs import run_config
 from forl_ma.cli import main as cli_main
 
 TINY = dict(n_envs=2, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=2))
 
 
 def test_rc_lc_training_run_folder_and_metrics(tmp_path):
-    cfg = TrainConfig(method="rc+lc", horizon=3, kappa=0.1, lam=0.5, timesteps=512, **TINY)
+    cfg = run_config(method="rc+lc", horizon=3, kappa=0.1, lam=0.5, timesteps=512, **TINY)
     run = train(cfg, tmp_path / "run", print_every_s=None)
     files = {p.name for p in run.iterdir()}
     assert {"config.json", "run.json", "metrics.csv", "metrics.json", "model.zip", "tb"} <= files
@@ -27,24 +29,30 @@ def test_rc_lc_training_run_folder_and_metrics(tmp_path):
     for key in ("IF_2", "IF_3", "entropy_executed", "forecast_loss", "steps_per_s"):
         assert key in last, key
     assert 0.0 <= last["IF_3"] <= last["IF_2"] <= 1.0
-    assert json.loads((run / "config.json").read_text())["kappa"] == 0.1
+    assert json.loads((run / "config.json").read_text())["env"]["forecast"]["kappa"] == 0.1
     with pytest.raises(FileExistsError):
         train(cfg, run)
 
 
-def test_method_sets_active_weights():
-    assert TrainConfig(method="rc", kappa=0.3, lam=0.7).lam == 0.0
-    assert TrainConfig(method="lc", kappa=0.3, lam=0.7).kappa == 0.0
-    ppo = TrainConfig(method="ppo")
-    assert (ppo.kappa, ppo.lam, ppo.forl) == (0.0, 0.0, False)
+def test_method_fills_its_own_weights_and_rejects_contradicting_ones():
+    assert run_config(method="rc", kappa=0.3).loss.lam == 0.0
+    assert run_config(method="lc", lam=0.7).forecast.kappa == 0.0
+    ppo = run_config(method="ppo")
+    assert (ppo.forecast, ppo.loss, ppo.forl) == (None, None, False)
+    with pytest.raises(ConfigError, match="'lc' trains with κ = 0"):
+        run_config(method="lc", kappa=0.3)
+    with pytest.raises(ConfigError, match="'rc' trains with λ = 0"):
+        run_config(method="rc", lam=0.7)
+    with pytest.raises(ConfigError, match="ppo"):
+        run_config(method="ppo", kappa=0.1)
     with pytest.raises(ValueError, match="method"):
-        TrainConfig(method="dqn")
+        run_config(method="dqn")
     with pytest.raises(ValueError, match="unknown env"):
-        TrainConfig(env="nowhere_v0")
+        run_config(env="nowhere_v0")
 
 
 def test_save_load_round_trip_gives_identical_actions(tmp_path):
-    cfg = TrainConfig(method="lc", horizon=4, lam=1.0, timesteps=256, **TINY)
+    cfg = run_config(method="lc", horizon=4, lam=1.0, timesteps=256, **TINY)
     run = train(cfg, tmp_path / "r", print_every_s=None)
     config, loaded = load_run(run)
     assert isinstance(loaded, FoRLPPO) and loaded.horizon == 4 and loaded.lam == 1.0
@@ -66,7 +74,7 @@ def test_lc_update_teaches_forecast_heads_the_executed_actions(algo_cls):
 
     ces = {}
     for lam in (0.0, 2.0):
-        venv = build_vec_env(TrainConfig(method="rc", horizon=2, n_envs=2))
+        venv = build_vec_env(run_config(method="rc", horizon=2, n_envs=2))
         extra = dict(batch_size=64, n_epochs=4) if algo_cls is FoRLPPO else {}
         model = algo_cls("MlpPolicy", venv, horizon=2, lam=lam, seed=0, n_steps=64, ent_coef=0.0, learning_rate=3e-3, **extra)
         model._setup_learn(64)
@@ -95,7 +103,7 @@ def test_entropy_bonus_covers_the_chosen_heads(heads):
     not reach the forecast heads' output rows; ``"all"``: SB3's joint entropy over the L heads."""
     from forl_ma.agents.loss_conditioning import executed_entropy
 
-    venv = build_vec_env(TrainConfig(method="rc", horizon=3, n_envs=1))
+    venv = build_vec_env(run_config(method="rc", horizon=3, n_envs=1))
     model = FoRLPPO("MlpPolicy", venv, horizon=3, seed=0, n_steps=16, batch_size=16, entropy_heads=heads)
     obs = th.as_tensor(np.random.default_rng(0).normal(size=(8, venv.observation_space.shape[0])), dtype=th.float32)
     data = type("Batch", (), {"observations": obs})()
@@ -111,11 +119,11 @@ def test_entropy_bonus_covers_the_chosen_heads(heads):
     assert (grad[4:].abs().sum() == 0) == (heads == "executed")
     venv.close()
     with pytest.raises(ValueError, match="entropy_heads"):
-        TrainConfig(entropy_heads="forecast")
+        run_config(entropy_heads="forecast")
 
 
 def test_a2c_variant_runs_on_the_same_code_path(tmp_path):
-    cfg = TrainConfig(method="rc+lc", algo="a2c", horizon=2, kappa=0.1, lam=0.5, timesteps=200, n_envs=2,
+    cfg = run_config(method="rc+lc", algo="a2c", horizon=2, kappa=0.1, lam=0.5, timesteps=200, n_envs=2,
                       algo_kwargs=dict(n_steps=20))
     run = train(cfg, tmp_path / "a2c", print_every_s=None)
     _, model = load_run(run)
@@ -123,12 +131,12 @@ def test_a2c_variant_runs_on_the_same_code_path(tmp_path):
 
 
 def test_continuous_highway_forl_training_smoke(tmp_path):
-    cfg = TrainConfig(env="highway_v0", env_kwargs={"continuous": True, "config": {"duration": 4}}, method="rc+lc",
+    cfg = run_config(env="highway_v0", env_kwargs={"continuous": True, "config": {"duration": 4}}, method="rc+lc",
                       horizon=2, kappa=0.1, lam=0.5, timesteps=64, n_envs=2,
                       algo_kwargs=dict(n_steps=32, batch_size=32, n_epochs=1))
     run = train(cfg, tmp_path / "hw", print_every_s=None)
     config, model = load_run(run)
-    res = evaluate_policy(model, EnvFactory.from_config(config), episodes=1)
+    res = evaluate_policy(model, config.env, episodes=1)
     assert set(res["ERR"]) == {2} and res["ERR"][2] >= 0.0
 
 
@@ -139,7 +147,7 @@ def test_interrupted_run_leaves_complete_files(tmp_path, monkeypatch):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(PPO, "learn", interrupt)
-    cfg = TrainConfig(method="ppo", timesteps=1000, **TINY)
+    cfg = run_config(method="ppo", timesteps=1000, **TINY)
     with pytest.raises(KeyboardInterrupt):
         train(cfg, tmp_path / "i", print_every_s=None)
     status = json.loads((tmp_path / "i" / "run.json").read_text())
@@ -177,11 +185,14 @@ def test_cli_finetune_continues_from_a_run(tmp_path):
 
 
 def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path):
-    from forl_ma.forl import FoRLWrapper
-    from forl_ma.runs.evaluation import announced_probabilities, predict_with_probabilities
+    """The rollout loop sends each FoRL action as an Announcement: the published forecast
+    carries the policy's probability of every announced element (the mode of 4 choices has
+    p ≥ 1/4), equal to the policy's own per-head probabilities."""
     from forl_ma.envs import make_parallel_env
+    from forl_ma.forl import FoRLWrapper
+    from forl_ma.probes.policies import SB3Policy
 
-    cfg = TrainConfig(method="rc", horizon=3, timesteps=128, n_envs=1, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=1))
+    cfg = run_config(method="rc", horizon=3, timesteps=128, n_envs=1, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=1))
     run = train(cfg, tmp_path / "p", print_every_s=None)
     _, model = load_run(run)
     published = []
@@ -193,16 +204,14 @@ def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path
     env_fn = lambda: FoRLWrapper(make_parallel_env("lunarlander_v0"), horizon=3, channel=Recorder())
     evaluate_policy(model, env_fn, episodes=1)
     assert published and all(m.probabilities is not None and m.probabilities.shape == (3,) for m in published)
-    obs = np.zeros((2, 8 + 2 * 4), np.float32)
-    acts, _ = model.predict(obs, deterministic=True)
-    probs = announced_probabilities(model, obs, acts)
-    assert probs.shape == (2, 3) and np.all(probs >= 0.25 - 1e-6)  # the mode of 4 choices has p ≥ 1/4
-    # one forward pass gives the same actions and probabilities as predict + announced_probabilities
-    obs = np.random.default_rng(1).normal(size=(5, 8 + 2 * 4)).astype(np.float32)
-    acts, _ = model.predict(obs, deterministic=True)
-    both_acts, both_probs = predict_with_probabilities(model, obs)
-    np.testing.assert_array_equal(both_acts, acts)
-    np.testing.assert_allclose(both_probs, announced_probabilities(model, obs, acts))
+    assert all(np.all(m.probabilities >= 0.25 - 1e-6) for m in published)
+    first = published[0]
+    env = FoRLWrapper(make_parallel_env("lunarlander_v0"), horizon=3)
+    obs, _ = env.reset(seed=0)
+    out = SB3Policy(model).act(obs["agent_0"][None] if "agent_0" in obs else next(iter(obs.values()))[None])
+    np.testing.assert_array_equal(out.actions[0], first.actions)
+    np.testing.assert_allclose(out.probs[0][np.arange(3), out.actions[0]], first.probabilities, rtol=1e-6)
+    env.close()
 
 
 def test_evaluate_policy_runs_scripted_controllers_with_their_infos():
@@ -228,13 +237,16 @@ def test_evaluate_policy_runs_scripted_controllers_with_their_infos():
 def test_finetune_overrides_forl_weights_but_not_spaces(tmp_path):
     from forl_ma.runs.training import finetune
 
-    base = train(TrainConfig(method="rc+lc", horizon=2, kappa=0.05, lam=0.5, timesteps=128, **TINY), tmp_path / "b",
+    base = train(run_config(method="rc+lc", horizon=2, kappa=0.05, lam=0.5, timesteps=128, **TINY), tmp_path / "b",
                  print_every_s=None)
     ft = finetune(base, tmp_path / "f", 128, overrides={"kappa": 0.2, "lam": 1.0}, print_every_s=None)
     cfg, model = load_run(ft)
-    assert (cfg.kappa, cfg.lam, model.lam) == (0.2, 1.0, 1.0)
+    assert (cfg.forecast.kappa, cfg.loss.lam, model.lam) == (0.2, 1.0, 1.0)
     with pytest.raises(ValueError, match="horizon"):
         finetune(base, tmp_path / "g", 128, overrides={"horizon": 3})
+    with pytest.raises(ConfigError, match="κ = 0"):  # an lc run keeps κ = 0
+        finetune(train(run_config(method="lc", horizon=2, timesteps=128, **TINY), tmp_path / "lc",
+                       print_every_s=None), tmp_path / "h", 128, overrides={"kappa": 0.2})
     assert not (tmp_path / "g").exists()
 
 

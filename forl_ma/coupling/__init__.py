@@ -1,5 +1,8 @@
-"""Coupled learners: agents that observe other agents' delivered forecasts."""
+"""Coupled learners: agents that observe other agents' delivered forecasts.
 
-from forl_ma.coupling.forecast_sharing import CoupledEnvFactory, ForecastSharingWrapper
+Build such an env with ``forl_ma.envs.spec.build_env(EnvSpec(..., sharing=SharingSpec(...)))``.
+"""
 
-__all__ = ["CoupledEnvFactory", "ForecastSharingWrapper"]
+from forl_ma.coupling.forecast_sharing import ForecastSharingWrapper, upstream_neighbours
+
+__all__ = ["ForecastSharingWrapper", "upstream_neighbours"]

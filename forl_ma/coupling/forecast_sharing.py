@@ -1,4 +1,4 @@
-"""Coupled learners: agents observe other agents' *delivered* forecasts (DESIGN.md "Data flow").
+"""Coupled learners: agents observe other agents' *delivered* forecasts.
 
 :class:`ForecastSharingWrapper` appends to an agent's observation what the channel delivered
 to it from chosen senders (e.g. on ``arterial_v0`` each signal sees its upstream neighbour's
@@ -50,7 +50,9 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
-__all__ = ["ForecastSharingWrapper", "CoupledEnvFactory", "upstream_neighbours"]
+from forl_ma.channels import Channel
+
+__all__ = ["ForecastSharingWrapper", "upstream_neighbours"]
 
 
 def upstream_neighbours(agents: Sequence[str]) -> dict[str, list[str]]:
@@ -66,10 +68,9 @@ class ForecastSharingWrapper(BaseParallelWrapper):
     Args:
         env: a PettingZoo ParallelEnv; every sender must have a ``Discrete`` action space and
             every receiving agent a ``Box`` observation space.
-        channel: the :class:`~forl_ma.channels.Channel` the senders publish on; None → the
-            env's ``forecast_channel`` (a traffic env with GLOSA) or, if it has none, a new
-            ``Channel(delivery)``. Available as :attr:`channel` (and ``forecast_channel``) to
-            give to ``FoRLWrapper(..., channel=...)``.
+        channel: the :class:`~forl_ma.channels.Channel` the senders publish on (with GLOSA:
+            the GLOSA system's channel); None → a new ``Channel(delivery)``. Available as
+            :attr:`channel` to give to ``FoRLWrapper(..., channel=...)``.
         neighbours: ``{agent: [sender, ...]}``; agents not listed observe unchanged.
         horizon: H ≥ 1, announced steps encoded per sender.
         step_length: decision step [s]; default the env's ``delta_t`` or 1.0.
@@ -104,16 +105,11 @@ class ForecastSharingWrapper(BaseParallelWrapper):
         if not (isinstance(step_length, (int, float)) and math.isfinite(step_length) and step_length > 0):
             raise ValueError(f"step_length must be > 0 seconds, got {step_length!r}")
         if channel is None:
-            channel = getattr(env, "forecast_channel", None)
-        if channel is None:
-            from forl_ma.channels import Channel
-
             channel = Channel(delivery)
         for name in ("publish", "subscribe", "latest", "reset"):
             if not callable(getattr(channel, name, None)):
                 raise TypeError(f"channel must be a forl_ma.channels.Channel (missing {name}()), got {type(channel).__name__}")
         self.channel = channel
-        self.forecast_channel = channel
         self.horizon = int(horizon)
         self.step_length = float(step_length)
         self.reset_channel = bool(reset_channel)
@@ -246,47 +242,3 @@ class ForecastSharingWrapper(BaseParallelWrapper):
             base = np.asarray(obs[agent], dtype=np.float32).reshape(-1)
             obs[agent] = np.concatenate([base, self.encode(agent, now)])
         return obs
-
-
-class CoupledEnvFactory:
-    """Picklable zero-argument builder of coupled FoRL learners (for worker processes).
-
-    Builds ``make_parallel_env(name, **env_kwargs)``, optionally attaches GLOSA
-    (``glosa``: a :class:`~forl_ma.glosa.GlosaConfig` dict; its channel is then shared), wraps
-    it in :class:`ForecastSharingWrapper` (``neighbours`` default: chain neighbours,
-    ``share_horizon`` steps encoded) and, outermost, ``FoRLWrapper(**forl, channel=...,
-    step_length=env.delta_t)`` so every FoRL agent both publishes and reads. The result has one
-    observation space for all agents (parameter sharing in
-    :class:`~forl_ma.agents.vec_env.ParallelVecEnv`).
-    """
-
-    def __init__(self, name: str, env_kwargs: dict | None = None, forl: dict | None = None,
-                 neighbours: Mapping[str, Sequence[str]] | None = None, share_horizon: int = 5,
-                 glosa: dict | None = None, delivery: Any = None):
-        self.name = name
-        self.env_kwargs = dict(env_kwargs or {})
-        self.forl = dict(forl) if forl is not None else {"horizon": 5}
-        self.neighbours = None if neighbours is None else {k: list(v) for k, v in neighbours.items()}
-        self.share_horizon = int(share_horizon)
-        self.glosa = glosa
-        self.delivery = delivery
-
-    def __call__(self) -> ParallelEnv:
-        from forl_ma.forl.wrapper import FoRLWrapper
-        from forl_ma.envs.registry import make_parallel_env
-
-        env = make_parallel_env(self.name, **self.env_kwargs)
-        try:
-            if self.glosa is not None:
-                from forl_ma.glosa import attach_glosa
-
-                attach_glosa(env, self.glosa)
-            share = ForecastSharingWrapper(env, None, self.neighbours, horizon=self.share_horizon,
-                                           delivery=self.delivery)
-            forl = dict(self.forl)
-            forl.setdefault("channel", share.channel)
-            forl.setdefault("step_length", float(getattr(env, "delta_t", 1.0)))
-            return FoRLWrapper(share, **forl)
-        except Exception:
-            env.close()
-            raise

@@ -24,6 +24,12 @@ import shutil
 import time
 from pathlib import Path
 
+from forl_ma.envs.spec import EnvSpec
+from forl_ma.experiments.glosa_table import (GLOSA_DEFAULTS, LABELS, TRAIN_ALGO_KWARGS, evaluate_row, format_table,
+                                             plot_rows, summarise)
+from forl_ma.forl.spec import ForecastSpec
+from forl_ma.runs.config import AlgoSpec, RunConfig
+from forl_ma.runs.training import finetune, load_run, train
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 #: shipped checkpoints (made by ``COMMANDS.sh`` in the same folder)
@@ -41,15 +47,11 @@ PLOT_WINDOW = (300.0, 600.0)
 def train_checkpoints(out: Path, timesteps: int, ft_timesteps: int) -> Path:
     """Train ``ppo`` and ``forl5`` and fine-tune ``forl5`` under GLOSA into ``out``; the same
     calls as ``COMMANDS.sh``'s ``forl-ma train`` / ``forl-ma finetune``."""
-    from forl_ma.runs.training import TrainConfig, finetune, train
-    from forl_ma.experiments.glosa_table import FORL_WEIGHTS, GLOSA_DEFAULTS, TRAIN_ALGO_KWARGS
-
-    env_kwargs = dict(episode_seconds=EPISODE_SECONDS, reward_scale=0.01)
-    configs = {
-        "ppo": TrainConfig(env="intersection_v0", env_kwargs=env_kwargs, method="ppo", timesteps=timesteps, seed=0,
-                           algo_kwargs=TRAIN_ALGO_KWARGS),
-        "forl5": TrainConfig(env="intersection_v0", env_kwargs=env_kwargs, timesteps=timesteps, seed=0,
-                             algo_kwargs=TRAIN_ALGO_KWARGS, method="rc+lc", horizon=5, **FORL_WEIGHTS),
+    env = EnvSpec("intersection_v0", kwargs=dict(episode_seconds=EPISODE_SECONDS, reward_scale=0.01))
+    algo = AlgoSpec(seed=0, kwargs=TRAIN_ALGO_KWARGS)
+    configs = {  # FoRL: RC+LC with the specs' defaults L = 5, κ = 0.1, β = 1, λ = 0.5
+        "ppo": RunConfig.for_method("ppo", env, timesteps=timesteps, algo=algo),
+        "forl5": RunConfig.for_method("rc+lc", env, forecast=ForecastSpec(horizon=5), timesteps=timesteps, algo=algo),
     }
     for name, cfg in configs.items():
         if (out / name).exists():
@@ -59,14 +61,11 @@ def train_checkpoints(out: Path, timesteps: int, ft_timesteps: int) -> Path:
     if (out / "forl5_glosa_ft").exists():
         shutil.rmtree(out / "forl5_glosa_ft")
     print(f"== fine-tuning forl5 under GLOSA for {ft_timesteps:,} steps", flush=True)
-    finetune(out / "forl5", out / "forl5_glosa_ft", ft_timesteps, {"glosa": dict(GLOSA_DEFAULTS)}, print_every_s=15)
+    finetune(out / "forl5", out / "forl5_glosa_ft", ft_timesteps, glosa=dict(GLOSA_DEFAULTS), print_every_s=15)
     return out
 
 
 def run_demo(args) -> int:
-    from forl_ma.runs.training import load_run
-    from forl_ma.experiments.glosa_table import GLOSA_DEFAULTS, LABELS, evaluate_row, format_table, plot_rows, summarise
-
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.train:
@@ -86,8 +85,9 @@ def run_demo(args) -> int:
         config, model = models[name] if name else (None, None)
         t0 = time.time()
         eps, rec = evaluate_row(row, model, glosa, episodes=args.episodes, eval_seed=1000, episode_seconds=EPISODE_SECONDS,
-                                kappa=config.kappa if config else 0.0, beta=config.beta if config else 1.0,
-                                train_seed=config.seed if config else None, record=row.startswith("forl5"))
+                                kappa=config.forecast.kappa if config and config.forl else 0.0,
+                                beta=config.forecast.beta if config and config.forl else 1.0,
+                                train_seed=config.algo.seed if config else None, record=row.startswith("forl5"))
         episodes.extend(eps)
         if rec is not None:
             recorders[LABELS[row]] = rec

@@ -21,6 +21,12 @@ import time
 
 import numpy as np
 
+from forl_ma.envs.spec import EnvSpec, build_env
+from forl_ma.forl.spec import ForecastSpec
+from forl_ma.glosa.trajectories import TrajectoryRecorder
+from forl_ma.probes.policies import PolicyOutput, ProbePolicy
+from forl_ma.runs.rollout import as_policies, rollout
+
 #: the light of ``intersection_v0``
 TLS = "A0"
 #: GLOSA settings of the table: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s
@@ -28,8 +34,8 @@ GLOSA_DEFAULTS = dict(penetration=1.0, range_m=250.0, v_min=5.0, a_max=2.0, hori
 
 #: SB3 settings of the table's trained agents (``benchmarks/glosa.py``, the shipped demo checkpoints)
 TRAIN_ALGO_KWARGS = dict(n_steps=512, batch_size=128, n_epochs=5, gamma=0.99, learning_rate=3e-4)
-#: FoRL weights of the table's FoRL lights: RC+LC, κ = 0.1, λ = 0.5, β = 1
-FORL_WEIGHTS = dict(kappa=0.1, lam=0.5, beta=1.0)
+#: FoRL weights of the table's FoRL lights: RC+LC, κ = 0.1, λ = 0.5, β = 1 (the defaults of
+#: ForecastSpec and LossConditioningSpec, which the table's training uses)
 
 LABELS = {
     "ppo": "PPO", "ppo_glosa": "PPO + GLOSA", "ppo_glosa_ft": "PPO + GLOSA + FT",
@@ -55,28 +61,46 @@ def row_spec(row: str) -> tuple[str | None, bool, bool]:
     return (None if base == "fixed" else base), "glosa" in row and row != "fixed_sumo_glosa", "_ft" in row
 
 
-def episode_env(row: str, glosa: dict, *, episode_seconds: float, kappa: float = 0.0, beta: float = 1.0):
-    """``(top env to step, raw TSCParallelEnv, GlosaSystem or None)`` for one row.
-
-    ``kappa``/``beta`` only shape the FoRL wrapper's r_pred (reported, not used to act)."""
-    from forl_ma.forl import FoRLWrapper
-    from forl_ma.envs import intersection_v0
-    from forl_ma.glosa.attach import attach_glosa
-
+def row_env_spec(row: str, glosa: dict, *, episode_seconds: float, kappa: float = 0.0, beta: float = 1.0) -> EnvSpec:
+    """The :class:`~forl_ma.envs.spec.EnvSpec` of one row: ``intersection_v0`` (SUMO running
+    the light for the fixed-time rows), GLOSA when the row has it, and the FoRL wrapper
+    (L = the row's horizon) for the FoRL rows. ``kappa``/``beta`` only shape the wrapper's
+    r_pred (reported, not used to act)."""
     base, glosa_on, _ = row_spec(row)
-    kw = dict(episode_seconds=episode_seconds, reward_scale=0.01, emissions_device=True)
+    kw: dict = dict(episode_seconds=episode_seconds, reward_scale=0.01, emissions_device=True)
     if base is None:
         kw["sumo_programs"] = {TLS: "static"}
     if row == "fixed_sumo_glosa":
         kw["sumo_args"] = ["--device.glosa.probability", "1", "--device.glosa.range", str(glosa["range_m"]),
                            "--device.glosa.min-speed", str(glosa["v_min"])]
-    raw = intersection_v0.parallel_env(**kw)
-    system = attach_glosa(raw, glosa) if glosa_on else None
-    top = raw
-    if base is not None and base != "ppo":
-        top = FoRLWrapper(raw, horizon=HORIZON[base], kappa=kappa, beta=beta,
-                          channel=raw.forecast_channel if system is not None else None, step_length=raw.delta_t)
-    return top, raw, system
+    forecast = ForecastSpec(horizon=HORIZON[base], kappa=kappa, beta=beta) if base not in (None, "ppo") else None
+    return EnvSpec("intersection_v0", kwargs=kw, glosa=glosa if glosa_on else None, forecast=forecast)
+
+
+class PlanPolicy(ProbePolicy):
+    """Announces the fixed-time plan's next L decisions (the ``plan{L}`` rows): element k is
+    the green phase the network's fixed-time program shows at ``sim_time + k·Δt``."""
+
+    markov = False
+    non_markov_reason = "follows the fixed-time program's clock"
+
+    def __init__(self, raw_env, horizon: int):
+        self.signal, self.delta_t, self.horizon = raw_env.signals[TLS], float(raw_env.delta_t), int(horizon)
+
+    def act(self, obs, infos=None) -> PolicyOutput:
+        acts = [[self.signal.fixed_time_green(info["sim_time"] + self.delta_t * k) for k in range(self.horizon)]
+                for info in infos]
+        return PolicyOutput(actions=np.asarray(acts, dtype=np.int64))
+
+
+class SumoRunsLight(ProbePolicy):
+    """The fixed-time rows: SUMO runs the light; the action sent is ignored."""
+
+    markov = False
+    non_markov_reason = "SUMO runs the light"
+
+    def act(self, obs, infos=None) -> PolicyOutput:
+        return PolicyOutput(actions=np.asarray([info["green_phase"] for info in infos], dtype=np.int64))
 
 
 def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int, episode_seconds: float,
@@ -90,48 +114,34 @@ def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int,
         glosa: GLOSA config dict (see :class:`~forl_ma.glosa.GlosaConfig`).
         record: record the first episode's trajectories near the light (for the time-space plot).
     """
-    from forl_ma.runs.evaluation import predict_with_probabilities
-    from forl_ma.glosa.trajectories import TrajectoryRecorder
-
     base, glosa_on, _ = row_spec(row)
     if row.endswith("_conf"):
         glosa = {**glosa, "confidence_tau": tau}
     if (model is None) != (base is None or base.startswith("plan")):
         raise ValueError(f"row {row!r} needs {'no model' if model is None else 'a trained model'}")
-    top, raw, system = episode_env(row, glosa, episode_seconds=episode_seconds, kappa=kappa, beta=beta)
-    publish_probs = system is not None and base is not None and base.startswith("forl")
+    top = build_env(row_env_spec(row, glosa, episode_seconds=episode_seconds, kappa=kappa, beta=beta))
+    raw = top.unwrapped
+    system = raw.glosa
     L = HORIZON.get(base, 1) if base else 1
+    if model is not None:
+        policy = as_policies(model, [TLS])
+    else:
+        policy = {TLS: PlanPolicy(raw, L) if base is not None else SumoRunsLight()}
     recorder = None
     if record:
         recorder = raw.add_step_listener(TrajectoryRecorder(TLS, range_m=glosa["range_m"], glosa=system))
     out = []
     try:
-        for ep in range(episodes):
-            if recorder is not None and ep == 1:
-                raw.remove_step_listener(recorder)  # record the first episode only
-            obs, infos = top.reset(seed=eval_seed + ep)
-            hits, n_hits = 0.0, 0
-            t0 = time.time()
-            while top.agents:
-                if base is not None and base.startswith("plan"):  # announce the plan's next L decisions
-                    t = infos[TLS]["sim_time"]
-                    act = np.array([raw.signals[TLS].fixed_time_green(t + raw.delta_t * k) for k in range(L)])
-                elif model is None:
-                    act = infos[TLS]["green_phase"]  # ignored: SUMO runs the light
-                else:
-                    batch = np.asarray(obs[TLS])[None]
-                    if publish_probs:  # also the policy's probability of each announced action
-                        acts, probs = predict_with_probabilities(model, batch)
-                        if probs is not None:
-                            top.set_forecast_probabilities(TLS, probs[0])
-                    else:
-                        acts = model.predict(batch, deterministic=True)[0]
-                    act = acts[0]
-                obs, _, _, _, infos = top.step({TLS: act})
-                h = infos[TLS].get("forecast_hits", {})
-                if L in h:
-                    hits += float(h[L])
-                    n_hits += 1
+        # IF accumulation: the core's shared IF accumulator will replace hits / n_hits
+        hits, n_hits, t0 = 0.0, 0, time.time()
+        for step in rollout(top, policy, episodes=episodes, seed=eval_seed):
+            h = step.infos[TLS].get("forecast_hits", {})
+            if L in h:
+                hits += float(h[L])
+                n_hits += 1
+            if not step.episode_over:
+                continue
+            ep = step.episode
             m = dict(raw.episode_metrics)
             rec = {"row": row, "train_seed": train_seed, "episode": ep, "env_seed": eval_seed + ep,
                    "mean_waiting_time_s": m["mean_waiting_time_s"], "total_co2_kg": m["total_co2_kg"],
@@ -147,6 +157,9 @@ def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int,
                 if em["glosa_messages"]:
                     rec["mean_delivered_L"] = em["glosa_delivered_steps"] / em["glosa_messages"]
             out.append(rec)
+            hits, n_hits, t0 = 0.0, 0, time.time()
+            if recorder is not None and ep == 0 and episodes > 1:
+                raw.remove_step_listener(recorder)  # record the first episode only
     finally:
         top.close()
     return out, recorder

@@ -6,12 +6,13 @@
   test of earlier greens).
 - :class:`GlosaConfig` (:mod:`~forl_ma.glosa.config`): penetration, range, v_min/v_max/a_max,
   T_act, reaction to wrong forecasts, publishers, delivery (latency, loss, horizon cap, τ).
-- :func:`attach_glosa` ``(env, config) -> GlosaSystem`` (:mod:`~forl_ma.glosa.attach`): the
-  channel (``env.forecast_channel``), the publishers of non-FoRL lights
-  (:mod:`~forl_ma.glosa.publishers`) and the :class:`GlosaFleet` (:mod:`~forl_ma.glosa.fleet`)
-  on a traffic env, through its step/reset hooks; metrics split by equipped / unequipped.
-- :class:`GlosaEnvFactory` (:mod:`~forl_ma.glosa.factory`): picklable env builder with GLOSA
-  (and the FoRL wrapper publishing into its channel) for worker processes.
+- :func:`attach_glosa` ``(env, config, channel=None) -> GlosaSystem``
+  (:mod:`~forl_ma.glosa.attach`): on a traffic env, through its step/reset hooks, the
+  publishers of non-FoRL lights (:mod:`~forl_ma.glosa.publishers`) and the
+  :class:`GlosaFleet` (:mod:`~forl_ma.glosa.fleet`) reading the given channel
+  (:func:`glosa_channel`); metrics split by equipped / unequipped. To build an env with GLOSA
+  use ``forl_ma.envs.spec.build_env(EnvSpec(..., glosa={...}))``, which passes the same
+  channel to the FoRL wrapper.
 - :class:`TrajectoryRecorder`, :func:`plot_time_space` (:mod:`~forl_ma.glosa.trajectories`):
   Figure-5-style time-space plots.
 
@@ -19,8 +20,7 @@ Timelines come from :mod:`forl_ma.glosa.spat`.
 """
 
 from forl_ma.glosa.advisory import STOPPED_SPEED, advisory, min_arrival_time
-from forl_ma.glosa.attach import GROUPS, GlosaSystem, attach_glosa
-from forl_ma.glosa.factory import GlosaEnvFactory
+from forl_ma.glosa.attach import GROUPS, GlosaSystem, attach_glosa, glosa_channel
 from forl_ma.glosa.config import ON_WRONG, PUBLISHER_KINDS, GlosaConfig
 from forl_ma.glosa.fleet import RECEIVER_ID, GlosaFleet
 from forl_ma.glosa.publishers import (
@@ -42,7 +42,7 @@ __all__ = [
     "ON_WRONG",
     "GlosaSystem",
     "attach_glosa",
-    "GlosaEnvFactory",
+    "glosa_channel",
     "GROUPS",
     "GlosaFleet",
     "RECEIVER_ID",

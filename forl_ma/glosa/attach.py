@@ -2,11 +2,12 @@
 
 ``attach_glosa(env, config)`` on a freshly built :class:`forl_ma.envs.tsc.TSCParallelEnv`
 (in the process that will run it — e.g. inside a worker's env factory — and before the first
-``reset``) creates
+``reset``) uses
 
-- the channel (:class:`~forl_ma.glosa.publishers.RecordingChannel` with the config's delivery
-  stages), set as ``env.forecast_channel`` so that ``FoRLWrapper(env, ...,
-  channel=env.forecast_channel, step_length=env.delta_t)`` publishes into it;
+- the channel it is given (made by :func:`glosa_channel`: a
+  :class:`~forl_ma.glosa.publishers.RecordingChannel` with the config's delivery stages); the
+  caller hands the same channel to ``FoRLWrapper(env, ..., channel=channel)`` so the lights'
+  announcements reach the fleet (:func:`forl_ma.envs.spec.build_env` does this);
 - one publisher per light that is not announced by someone else (config ``publishers``);
 - the :class:`~forl_ma.glosa.fleet.GlosaFleet`,
 
@@ -38,7 +39,7 @@ from forl_ma.glosa.publishers import (
     last_decision_time,
 )
 
-__all__ = ["GlosaSystem", "attach_glosa", "GROUPS"]
+__all__ = ["GlosaSystem", "attach_glosa", "glosa_channel", "GROUPS"]
 
 GROUPS = ("all", "equipped", "unequipped")
 
@@ -48,14 +49,15 @@ class GlosaSystem:
 
     Attributes:
         config: the :class:`GlosaConfig`.
-        channel: the :class:`RecordingChannel` (``env.forecast_channel``).
+        channel: the :class:`RecordingChannel` the fleet reads.
         publishers: ``{tls_id: Publisher}`` of lights announced from inside the env.
         plans: ``{tls_id: SumoProgramPlan}`` of lights SUMO runs (read directly).
         fleet: the :class:`GlosaFleet`.
         episode: episodes started so far.
     """
 
-    def __init__(self, env, config: GlosaConfig | Mapping[str, Any] | None = None):
+    def __init__(self, env, config: GlosaConfig | Mapping[str, Any] | None = None,
+                 channel: RecordingChannel | None = None):
         cfg = GlosaConfig.coerce(config) if config is not None else GlosaConfig()
         for name in ("signals", "add_step_listener", "add_reset_listener", "delta_t"):
             if not hasattr(env, name):
@@ -68,7 +70,9 @@ class GlosaSystem:
             if tls not in signals:
                 raise ValueError(f"GLOSA config names unknown traffic light {tls!r}; lights: {sorted(signals)}")
         self.lights = tuple(cfg.lights) if cfg.lights is not None else tuple(signals)
-        self.channel = RecordingChannel(cfg.delivery_stages())
+        self.channel = channel if channel is not None else glosa_channel(cfg)
+        if not isinstance(self.channel, RecordingChannel):
+            raise TypeError(f"GLOSA needs a RecordingChannel (see glosa_channel), got {type(self.channel).__name__}")
         self.publishers: dict[str, Publisher] = {}
         self.plans: dict[str, SumoProgramPlan] = {}
         for tls, ts in signals.items():
@@ -91,7 +95,6 @@ class GlosaSystem:
         self._start = 0.0
         env.add_reset_listener(self._on_reset)
         env.add_step_listener(self._on_second)
-        env.forecast_channel = self.channel
         env.glosa = self
 
     # ------------------------------------------------------------ hooks
@@ -144,11 +147,27 @@ class GlosaSystem:
         return out
 
 
-def attach_glosa(env, config: GlosaConfig | Mapping[str, Any] | None = None) -> GlosaSystem:
+def glosa_channel(config: GlosaConfig | Mapping[str, Any] | None = None) -> RecordingChannel:
+    """The channel a GLOSA deployment reads: a :class:`RecordingChannel` with ``config``'s
+    delivery stages (latency, loss, horizon cap, confidence filter)."""
+    cfg = GlosaConfig.coerce(config) if config is not None else GlosaConfig()
+    return RecordingChannel(cfg.delivery_stages())
+
+
+def attach_glosa(env, config: GlosaConfig | Mapping[str, Any] | None = None,
+                 channel: RecordingChannel | None = None) -> GlosaSystem:
     """Enable GLOSA on ``env`` (a :class:`~forl_ma.envs.tsc.TSCParallelEnv`, not yet reset or
-    between episodes); ``config`` a :class:`GlosaConfig`, a dict of its fields, or None
-    (defaults). Returns the :class:`GlosaSystem`; sets ``env.forecast_channel`` and
-    ``env.glosa``. Call it once per env."""
+    between episodes).
+
+    Args:
+        env: the traffic env.
+        config: a :class:`GlosaConfig`, a dict of its fields, or None (defaults).
+        channel: the channel the lights publish on and the fleet reads (give the same one to
+            the FoRL wrapper); None: a new :func:`glosa_channel`, then ``system.channel``.
+    Returns:
+        the :class:`GlosaSystem` (also ``env.glosa``, which splits the env's episode metrics
+        by vehicle group). Call it once per env.
+    """
     if getattr(env, "glosa", None) is not None and isinstance(env.glosa, GlosaSystem):
         raise RuntimeError("GLOSA is already attached to this env")
-    return GlosaSystem(env, config)
+    return GlosaSystem(env, config, channel)

@@ -32,16 +32,17 @@ def _positive(text: str) -> int:
     return v
 
 
-def add_probe_parser(subparsers) -> argparse.ArgumentParser:
+def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
     """Add the ``probe`` sub-command to an ``argparse`` sub-parsers object; returns it."""
     p = subparsers.add_parser(
         "probe",
+        parents=list(parents),
         help="forecastability probes (IF, SAP, SAP_IS, WMU, Q, C) for runs, model zips or controllers",
         description=__doc__.split("\n\n")[0],
     )
     p.add_argument("targets", nargs="+", metavar="RUN_OR_CONTROLLER",
                    help="run folder (config.json + model.zip), SB3 model .zip, or controller:NAME")
-    p.add_argument("--env", default=None, help="env name (needed for model zips and controllers)")
+    p.add_argument("--env", default=None, help="env name or import path (needed for model zips and controllers)")
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON object of env options")
     p.add_argument("--horizons", type=_positive, nargs="+", default=[2, 5, 10], help="forecast horizons h")
     p.add_argument("--train", type=_positive, default=100_000, help="training transitions (env steps)")
@@ -71,8 +72,8 @@ def add_probe_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run_probe(args: argparse.Namespace) -> int:
-    """Run the probes named by ``args`` (see :func:`add_probe_parser`); 0 on success, 2 on a
-    bad input (message on stderr)."""
+    """Run the probes named by ``args`` (see :func:`add_probe_parser`); returns 0. Bad input
+    raises (``forl-ma``'s error boundary turns it into one line and exit status 2)."""
     import torch
 
     from forl_ma.probes.loading import load_target
@@ -90,8 +91,7 @@ def run_probe(args: argparse.Namespace) -> int:
         q_sigma=args.q_sigma, q_samples=args.q_samples, progress=not args.no_progress,
     )
     if args.state_visitation and len(args.targets) != 2:
-        print("forl-ma probe: --state-visitation needs exactly two targets (A, B)", file=sys.stderr)
-        return 2
+        raise ValueError("--state-visitation needs exactly two targets (A, B)")
     forl = {"horizon": args.forl_horizon} if args.forl_horizon else None
     rows, datasets, t0 = [], [], time.perf_counter()
     try:
@@ -105,8 +105,6 @@ def run_probe(args: argparse.Namespace) -> int:
                                       dataset_dir=ds_dir, deterministic=not args.stochastic)
             rows.extend(report["rows"])
             datasets.append((target, ds))
-            if hasattr(target.env, "close"):
-                target.env.close()
         full = {"rows": rows, "meta": {"targets": args.targets, "config": report["meta"]["config"],
                                        "seconds": time.perf_counter() - t0}}
         if args.state_visitation:
@@ -121,9 +119,10 @@ def run_probe(args: argparse.Namespace) -> int:
                     use_hidden=da.get("train", agent).hidden is not None, cfg=cfg.model, progress=cfg.progress,
                 )
             full["state_visitation"] = {"A": ta.label, "B": tb.label, "per_agent": sv}
-    except (ValueError, FileNotFoundError, KeyError, TypeError) as exc:
-        print(f"forl-ma probe: {exc}", file=sys.stderr)
-        return 2
+    finally:
+        for target, _ in datasets:
+            if hasattr(target.env, "close"):
+                target.env.close()
     print(format_table(full))
     if "state_visitation" in full:
         s = full["state_visitation"]
@@ -136,13 +135,3 @@ def run_probe(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv=None) -> int:  # standalone use: python -m forl_ma.probes.cli ...
-    parser = argparse.ArgumentParser(prog="forl-ma")
-    sub = parser.add_subparsers(dest="command", required=True)
-    add_probe_parser(sub)
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

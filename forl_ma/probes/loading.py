@@ -3,12 +3,12 @@
 Accepted targets:
 
 * a run folder with ``config.json`` and ``model.zip`` (``forl-ma train``): loaded with
-  :func:`forl_ma.runs.training.load_run`; the env (with its FoRL wrapper, from the config's
-  ``horizon``/``kappa``/``beta``/``feedback``) is rebuilt with ``EnvFactory.from_config``; one
+  :func:`forl_ma.runs.training.load_run`; the env is rebuilt from the run's env spec with
+  :func:`~forl_ma.envs.spec.build_env` (``env_kwargs`` override the run's options); one
   parameter-shared :class:`~forl_ma.probes.policies.SB3Policy` serves every agent;
-* a model ``.zip`` saved by SB3 (``PPO``/``FoRLPPO``): needs ``env_name``; a MultiDiscrete
-  action space (or explicit ``forl`` options) means a FoRL model, whose env is wrapped in
-  ``FoRLWrapper(horizon=len(nvec), **forl)``;
+* a model ``.zip`` saved by SB3 (``PPO``/``FoRLPPO``): needs ``env_name`` (a registered name
+  or an import path); a MultiDiscrete action space (or explicit ``forl`` options) means a FoRL
+  model, whose env gets the forecast spec ``ForecastSpec(horizon=len(nvec), **forl)``;
 * ``controller:NAME`` (NAME a key of ``forl_ma.envs.tsc.controllers.CONTROLLERS``, e.g.
   ``fixed_time``, ``max_pressure``): one scripted controller per signal of ``env_name``.
 """
@@ -19,7 +19,14 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from gymnasium import spaces
+from stable_baselines3 import PPO
+
+from forl_ma.envs.spec import EnvSpec, build_env
+from forl_ma.envs.tsc import controllers as C
+from forl_ma.forl.spec import ForecastSpec
 from forl_ma.probes.policies import ControllerPolicy, ProbePolicy, SB3Policy
+from forl_ma.runs.training import load_run
 
 __all__ = ["ProbeTarget", "load_target"]
 
@@ -42,36 +49,40 @@ def load_target(
     deterministic: bool = True,
     label: str | None = None,
 ) -> ProbeTarget:
-    """Build a :class:`ProbeTarget` from a run folder, model zip or ``controller:NAME``."""
+    """Build a :class:`ProbeTarget` from a run folder, model zip or ``controller:NAME``.
+
+    Args:
+        target: what to probe (module docstring).
+        env_name: the env (registered name or import path) of a model zip or controllers.
+        env_kwargs: env options (for a run folder: merged over the run's).
+        forl: ForecastSpec fields for a model zip's FoRL wrapper.
+    Raises:
+        ValueError, FileNotFoundError: an unknown controller, a missing env, no such target.
+    """
     env_kwargs = dict(env_kwargs or {})
     if target.startswith("controller:"):
-        from forl_ma.envs import make_parallel_env
-        from forl_ma.envs.tsc import controllers as C
-
         kind = target.split(":", 1)[1]
         if kind not in C.CONTROLLERS:
             raise ValueError(f"unknown controller {kind!r}; known: {sorted(C.CONTROLLERS)}")
         if env_name is None:
             raise ValueError("a controller target needs --env (e.g. intersection_v0)")
+        spec = EnvSpec(env_name, kwargs=env_kwargs)
         if kind == "actuated":
-            probe_env = make_parallel_env(env_name, **env_kwargs)
+            probe_env = build_env(spec)
             extra = C.ActuatedController.env_kwargs(*probe_env.possible_agents)
             probe_env.close()
-            env_kwargs = {**env_kwargs, **extra}
-        env = make_parallel_env(env_name, **env_kwargs)
+            spec = spec.replace(kwargs=extra)
+        env = build_env(spec)
         ctrls = C.make_controllers(env, kind)
         pols = {a: ControllerPolicy(c, name=kind) for a, c in ctrls.items()}
-        return ProbeTarget(label or kind, env, pols, {"kind": "controller", "controller": kind, "env": env_name,
-                                                      "env_kwargs": env_kwargs})
+        return ProbeTarget(label or kind, env, pols, {"kind": "controller", "controller": kind, "env": spec.label,
+                                                      "env_kwargs": dict(spec.kwargs)})
     path = Path(target)
     if path.is_dir():
-        from forl_ma.runs.training import EnvFactory, load_run
-
         config, model = load_run(path)
-        overrides = env_kwargs
-        if env_name is not None and env_name != config.env:
-            raise ValueError(f"run {path} was trained on {config.env!r}, not {env_name!r}")
-        env = EnvFactory.from_config(config, **overrides)()
+        if env_name is not None and env_name != config.env.label:
+            raise ValueError(f"run {path} was trained on {config.env.label!r}, not {env_name!r}")
+        env = build_env(config.env.replace(kwargs=env_kwargs))
         pol = SB3Policy(model, deterministic=deterministic, name=path.name)
         info = {"kind": "run", "path": str(path), "config": config.to_dict()}
         run_json = path / "run.json"
@@ -82,25 +93,19 @@ def load_target(
                 pass
         return ProbeTarget(label or path.name, env, {a: pol for a in env.possible_agents}, info)
     if path.suffix == ".zip" and path.exists():
-        from gymnasium import spaces
-        from stable_baselines3 import PPO
-
-        from forl_ma.envs import make_parallel_env
-
         if env_name is None:
             raise ValueError(f"model file {path} needs --env (a run folder carries its env in config.json)")
         model = PPO.load(path, device="cpu")
-        env = make_parallel_env(env_name, **env_kwargs)
         space = model.action_space
+        forecast = None
         if isinstance(space, spaces.MultiDiscrete) or forl:
-            from forl_ma.forl import FoRLWrapper
-
             opts = dict(forl or {})
             if isinstance(space, spaces.MultiDiscrete):
                 opts.setdefault("horizon", int(len(space.nvec)))
             if "horizon" not in opts:
                 raise ValueError("a continuous FoRL model zip needs the FoRL horizon (--forl-horizon)")
-            env = FoRLWrapper(env, **opts)
+            forecast = ForecastSpec(**{"kappa": 0.0, **opts})
+        env = build_env(EnvSpec(env_name, kwargs=env_kwargs, forecast=forecast))
         pol = SB3Policy(model, deterministic=deterministic, name=path.stem)
         return ProbeTarget(label or path.stem, env, {a: pol for a in env.possible_agents},
                            {"kind": "model", "path": str(path), "env": env_name, "forl": forl})

@@ -7,7 +7,9 @@ early in the data: no sample, history or target crosses it). The three splits ar
 separate runs with disjoint reset seeds (``seed``, ``seed + 1_000_003``, ``seed + 2_000_006``,
 incremented per episode), so no episode is shared between splits.
 
-FoRL agents (env is, or wraps, a :class:`~forl_ma.agents.FoRLWrapper`): the policy receives and
+The steps come from the one rollout loop, :func:`forl_ma.runs.rollout.rollout`.
+
+FoRL agents (env is, or wraps, a :class:`~forl_ma.forl.FoRLWrapper`): the policy receives and
 returns the augmented observation/action; ``obs`` stores the env part only
 (``wrapper.split_observation``), ``policy_obs`` the full input, ``actions`` element 0 of the
 augmented action and ``forecasts`` the L announced actions (``infos[agent]["forecast"]``).
@@ -20,25 +22,14 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from tqdm.auto import tqdm
+
 from forl_ma.probes.dataset import ActionSpec, AgentTrajectories, ProbeDataset
-from forl_ma.probes.policies import PolicyOutput, ProbePolicy, as_probe_policy
+from forl_ma.runs.rollout import as_policies, find_forl_wrapper, rollout
 
 __all__ = ["find_forl_wrapper", "record_split", "record_dataset", "SPLIT_SEED_OFFSETS"]
 
 SPLIT_SEED_OFFSETS = {"train": 0, "val": 1_000_003, "test": 2_000_006}
-
-
-def find_forl_wrapper(env):
-    """The FoRLWrapper in ``env``'s wrapper chain, or ``None``."""
-    e = env
-    for _ in range(32):
-        if hasattr(e, "forl_agents") and hasattr(e, "split_observation"):
-            return e
-        nxt = getattr(e, "env", None)
-        if nxt is None or nxt is e:
-            return None
-        e = nxt
-    return None
 
 
 def _primitive_space(env, agent):
@@ -84,72 +75,36 @@ def record_split(
 ) -> dict[str, AgentTrajectories]:
     """Roll out ``policies`` in ``env`` for exactly ``n_steps`` env steps and return per-agent data.
 
-    :param env: a PettingZoo ``ParallelEnv`` (possibly a FoRLWrapper or wrapping one).
-    :param policies: agent id → SB3 model, :class:`ProbePolicy` or callable; one object may
-        serve several agents (parameter sharing: their observations are batched).
-    :param n_steps: env steps to record (> 0).
-    :param seed: reset seed of the first episode; episode k uses ``seed + k``.
+    Args:
+        env: a PettingZoo ``ParallelEnv`` (possibly a FoRLWrapper or wrapping one).
+        policies: agent id → SB3 model, :class:`ProbePolicy` or callable; one object may
+            serve several agents (parameter sharing: their observations are batched).
+        n_steps: env steps to record (> 0).
+        seed: reset seed of the first episode; episode k uses ``seed + k``.
+    Returns:
+        ``{agent: AgentTrajectories}`` (agents that never acted are left out).
     """
     if n_steps <= 0:
         raise ValueError(f"n_steps must be > 0, got {n_steps}")
-    pols: dict[str, ProbePolicy] = {}
-    cache: dict[int, ProbePolicy] = {}
-    for a, p in policies.items():
-        if id(p) not in cache:
-            cache[id(p)] = as_probe_policy(p, deterministic=deterministic)
-        pols[a] = cache[id(p)]
-    missing = [a for a in env.possible_agents if a not in pols]
-    if missing:
-        raise KeyError(f"no policy for agents {missing}; policies given for {sorted(pols)}")
+    pols = as_policies(dict(policies), list(env.possible_agents), deterministic=deterministic)
     wrapper = find_forl_wrapper(env)
     forl = set(wrapper.forl_agents) if wrapper is not None else set()
     specs = {a: ActionSpec.from_space(_primitive_space(env, a)) for a in env.possible_agents}
     bufs = {a: _Buffers() for a in env.possible_agents}
-
-    from tqdm.auto import tqdm
-
     bar = tqdm(total=n_steps, desc=desc, unit="step", disable=not progress, mininterval=1.0)
-    steps = 0
-    episode = -1
-    t = 0
-    obs: dict = {}
-    need_reset = True
     try:
-        while steps < n_steps:
-            if need_reset:
-                episode += 1
-                obs, last_infos = env.reset(seed=int(seed + episode))
-                for p in cache.values():
-                    p.reset(seed=int(seed + episode))
-                t = 0
-                need_reset = False
-            live = [a for a in env.agents if a in obs]
-            groups: dict[int, list[str]] = {}
-            for a in live:
-                groups.setdefault(id(pols[a]), []).append(a)
-            outs: dict[str, tuple[PolicyOutput, int]] = {}
-            for _, agents in groups.items():
-                batch = np.stack([np.asarray(obs[a], dtype=np.float32).reshape(-1) for a in agents])
-                out = pols[agents[0]].act(batch, infos=[dict((last_infos or {}).get(a, {})) for a in agents])
-                for j, a in enumerate(agents):
-                    outs[a] = (out, j)
-            actions = {}
-            for a, (out, j) in outs.items():
-                act = out.actions[j]
-                actions[a] = int(act) if np.ndim(act) == 0 else act
-            next_obs, _, terms, truncs, infos = env.step(actions)
-            for a in live:
-                out, j = outs[a]
+        for step in rollout(env, pols, steps=n_steps, seed=seed):
+            for a in step.agents:
+                out, j = step.outputs[a]
                 spec = specs[a]
-                raw = np.asarray(obs[a], dtype=np.float32).reshape(-1)
+                raw = np.asarray(step.obs[a], dtype=np.float32).reshape(-1)
                 act = np.asarray(out.actions[j])
                 forecast = fprobs = None
                 if a in forl:
-                    env_obs, _fb = wrapper.split_observation(a, obs[a])
+                    env_obs, _fb = wrapper.split_observation(a, step.obs[a])
                     env_obs = np.asarray(env_obs, dtype=np.float32).reshape(-1)
                     policy_obs = raw
-                    info = infos.get(a, {}) if infos else {}
-                    forecast = info.get("forecast")
+                    forecast = (step.infos or {}).get(a, {}).get("forecast")
                     L = wrapper.horizon
                     if forecast is None:
                         forecast = act.reshape(L, -1) if not spec.discrete else act.reshape(L)
@@ -174,26 +129,10 @@ def record_split(
                 if out.mean is not None:
                     mean = np.asarray(out.mean[j], dtype=np.float32).reshape(-1)[: spec.dim]
                 hidden = None if out.hidden is None else np.asarray(out.hidden[j], dtype=np.float32)
-                bufs[a].add(
-                    obs=env_obs,
-                    actions=executed,
-                    episode=np.int64(episode),
-                    t=np.int64(t),
-                    policy_obs=policy_obs,
-                    forecasts=forecast,
-                    forecast_probs=fprobs,
-                    probs=probs,
-                    action_mean=mean,
-                    hidden=hidden,
-                )
-            steps += 1
-            t += 1
+                bufs[a].add(obs=env_obs, actions=executed, episode=np.int64(step.episode), t=np.int64(step.t),
+                            policy_obs=policy_obs, forecasts=forecast, forecast_probs=fprobs, probs=probs,
+                            action_mean=mean, hidden=hidden)
             bar.update(1)
-            obs = next_obs
-            last_infos = infos
-            done_all = all(bool(terms.get(a, False)) or bool(truncs.get(a, False)) for a in live)
-            if done_all or not env.agents:
-                need_reset = True
     finally:
         bar.close()
     out: dict[str, AgentTrajectories] = {}

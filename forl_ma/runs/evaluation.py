@@ -1,85 +1,49 @@
 """Evaluate a policy on a PettingZoo env: r_env per episode and Internal Forecast accuracy IF(h).
 
-IF(h) (DESIGN.md): the share of steps t whose announced (A_t, Â_{t+1}, …, Â_{t+h−1}) equals the
-executed (A_t, …, A_{t+h−1}), over the steps whose window ends inside the episode; h = 2..L.
-For continuous actions ERR(h) = mean Σ_{k=1}^{h−1} ‖Â^{(k)}_t − A_{t+k}‖₂ instead.
+IF(h): the share of steps t whose announced (A_t, Â_{t+1}, …, Â_{t+h−1}) equals the executed
+(A_t, …, A_{t+h−1}), over the steps whose window ends inside the episode; h = 2..L (the FoRL
+wrapper's ledger reports each closed window in ``infos[agent]["forecast_hits"]``). For
+continuous actions ERR(h) = mean Σ_{k=1}^{h−1} ‖Â^{(k)}_t − A_{t+k}‖₂ instead.
+
+The episodes run through the one rollout loop, :func:`forl_ma.runs.rollout.rollout`.
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from pettingzoo import ParallelEnv
 
+from forl_ma.envs.spec import EnvSpec, build_env
+from forl_ma.probes.policies import ControllerPolicy
+from forl_ma.runs.rollout import as_policies, rollout
 
-def _categorical_distribution(model: Any, obs_batch: np.ndarray):
-    """The policy's distribution for ``obs_batch`` if it has categorical heads, else None."""
-    policy = getattr(model, "policy", None)
-    if policy is None or not hasattr(policy, "get_distribution"):
-        return None
-    import torch as th
-
-    with th.no_grad():
-        obs_t, _ = policy.obs_to_tensor(obs_batch)
-        dist = policy.get_distribution(obs_t)
-    if not hasattr(dist, "distribution") or isinstance(dist.distribution, th.distributions.Normal):
-        return None
-    return dist
-
-
-def _chosen_probabilities(dist, actions: np.ndarray) -> np.ndarray:
-    import torch as th
-
-    from forl_ma.agents.loss_conditioning import forecast_logits
-
-    with th.no_grad():
-        probs = th.softmax(forecast_logits(dist, actions.shape[1]), dim=-1)  # (B, L, n)
-        chosen = th.as_tensor(actions, dtype=th.long).unsqueeze(-1)
-        return probs.gather(-1, chosen).squeeze(-1).cpu().numpy()
-
-
-def announced_probabilities(model: Any, obs_batch: np.ndarray, actions: np.ndarray) -> np.ndarray | None:
-    """The policy's probability of each announced discrete action, shape (B, L); None when the
-    model has no categorical heads (continuous actions, scripted controllers)."""
-    if actions.ndim != 2:
-        return None
-    dist = _categorical_distribution(model, obs_batch)
-    return None if dist is None else _chosen_probabilities(dist, actions)
-
-
-def predict_with_probabilities(model: Any, obs_batch: np.ndarray, deterministic: bool = True):
-    """``(actions, probabilities or None)`` from **one** forward pass: what ``model.predict``
-    returns, and for multi-categorical FoRL heads the policy's probability of each announced
-    action, shape (B, L). Other models fall back to ``model.predict`` and None."""
-    dist = _categorical_distribution(model, obs_batch)
-    if dist is None:
-        return model.predict(obs_batch, deterministic=deterministic)[0], None
-    import torch as th
-
-    with th.no_grad():
-        actions = dist.get_actions(deterministic=deterministic).cpu().numpy()
-    actions = actions.reshape((-1, *model.action_space.shape))
-    probs = _chosen_probabilities(dist, actions) if actions.ndim == 2 else None
-    return actions, probs
+__all__ = ["evaluate_policy"]
 
 
 def evaluate_policy(
     model: Any,
-    env_fn: Callable[[], ParallelEnv],
+    env: EnvSpec | Callable[[], ParallelEnv],
     episodes: int = 20,
     deterministic: bool = True,
     seed: int = 0,
 ) -> dict:
-    """Run ``episodes`` episodes (episode i resets with ``seed + i``) with a shared-parameter policy.
+    """Run ``episodes`` episodes (episode i resets with ``seed + i``).
 
     Args:
-        model: anything with SB3's ``predict(obs_batch, deterministic=...)``; or scripted
-            controllers: a callable ``make(env) -> {agent: controller}`` whose controllers
+        model: the policy: an SB3 model (one set of parameters for every agent), a
+            :class:`~forl_ma.probes.policies.ProbePolicy`, ``{agent: policy}``, or scripted
+            controllers as a callable ``make(env) -> {agent: controller}`` whose controllers
             have ``act(observation, info) -> action`` and optionally ``reset()`` (e.g.
             ``lambda env: make_controllers(env.unwrapped, "max_pressure")``).
-        env_fn: builds the env (a FoRLWrapper for FoRL models).
+        env: the env's :class:`~forl_ma.envs.spec.EnvSpec` (a FoRL spec for FoRL models), or
+            a zero-argument callable building it.
+        episodes: ≥ 1.
+        deterministic: act with the policy's mode (else sample).
+        seed: reset seed of episode 0.
     Returns:
         dict with ``r_env_mean``, ``r_env_std``, ``r_env_per_episode`` (mean over agents of each
         agent's episode sum of r_env), ``IF`` / ``ERR`` {h: value}, ``episode_length_mean``,
@@ -87,44 +51,30 @@ def evaluate_policy(
     """
     if episodes < 1:
         raise ValueError(f"episodes must be ≥ 1, got {episodes}")
-    env = env_fn()
-    controllers = None if hasattr(model, "predict") else model(env)
-    returns, lengths, metrics = [], [], []
-    hits: dict[int, float] = defaultdict(float)
-    counts: dict[int, int] = defaultdict(int)
-    continuous = False
+    env_ = build_env(env) if isinstance(env, EnvSpec) else env()
     try:
-        for ep in range(episodes):
-            obs, infos = env.reset(seed=seed + ep)
-            for ctrl in (controllers or {}).values():
-                getattr(ctrl, "reset", lambda: None)()
-            ep_ret: dict[str, float] = defaultdict(float)
-            steps = 0
-            last_infos: dict = {}
-            while env.agents:
-                agents = list(env.agents)
-                if controllers is not None:
-                    actions = [controllers[a].act(obs[a], infos.get(a, {})) for a in agents]
-                else:
-                    batch = np.stack([np.asarray(obs[a]) for a in agents])
-                    if hasattr(env, "set_forecast_probabilities") and getattr(env, "channel", None) is not None:
-                        actions, probs = predict_with_probabilities(model, batch, deterministic)
-                        for i, a in enumerate(agents):
-                            if probs is not None and a in env.forl_agents:
-                                env.set_forecast_probabilities(a, probs[i])
-                    else:
-                        actions, _ = model.predict(batch, deterministic=deterministic)
-                obs, rewards, _, _, infos = env.step({a: actions[i] for i, a in enumerate(agents)})
-                steps += 1
-                continuous |= _accumulate(agents, infos, rewards, ep_ret, hits, counts)
-                last_infos = infos
-            returns.append(float(np.mean(list(ep_ret.values()))))
-            lengths.append(steps)
-            ep_metrics = {a: i["episode_metrics"] for a, i in last_infos.items() if "episode_metrics" in i}
-            if ep_metrics:
-                metrics.append(ep_metrics)
+        agents = list(env_.possible_agents)
+        if hasattr(model, "predict") or isinstance(model, dict):
+            policies = as_policies(model, agents, deterministic=deterministic)
+        else:  # scripted controllers: make(env) -> {agent: controller}
+            policies = {a: ControllerPolicy(c) for a, c in model(env_).items()}
+        returns, lengths, metrics = [], [], []
+        # IF accumulation: the core's shared IF accumulator will replace these two dicts
+        hits: dict[int, float] = defaultdict(float)
+        counts: dict[int, int] = defaultdict(int)
+        continuous = False
+        ep_ret: dict[str, float] = defaultdict(float)
+        for step in rollout(env_, policies, episodes=episodes, seed=seed):
+            continuous |= _accumulate(step.agents, step.infos, step.rewards, ep_ret, hits, counts)
+            if step.episode_over:
+                returns.append(float(np.mean(list(ep_ret.values()))))
+                lengths.append(step.t + 1)
+                ep_metrics = {a: i["episode_metrics"] for a, i in step.infos.items() if "episode_metrics" in i}
+                if ep_metrics:
+                    metrics.append(ep_metrics)
+                ep_ret = defaultdict(float)
     finally:
-        env.close()
+        env_.close()
     result = {
         "episodes": episodes,
         "deterministic": deterministic,

@@ -110,11 +110,10 @@ class TSCParallelEnv(ParallelEnv):
         Control only these lights (default: every light with a green phase).
     additional_files, sumo_args:
         Extra ``-a`` files and raw SUMO options.
-    glosa:
-        ``None``, a :class:`forl_ma.glosa.GlosaConfig` or a plain dict of its fields: equip
-        vehicles with GLOSA speed advice built from what the lights announce on
-        ``env.forecast_channel`` (see :func:`forl_ma.glosa.attach_glosa`); episode metrics
-        then also come split by equipped / unequipped vehicles.
+
+    GLOSA vehicles are attached from outside (:func:`forl_ma.envs.spec.build_env` with an
+    ``EnvSpec(glosa={...})``, or :func:`forl_ma.glosa.attach_glosa`), which sets
+    :attr:`glosa`; episode metrics then also come split by equipped / unequipped vehicles.
     """
 
     metadata = {"name": "tsc_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True}
@@ -149,7 +148,6 @@ class TSCParallelEnv(ParallelEnv):
         tls_ids: Sequence[str] | None = None,
         additional_files: Sequence[str] = (),
         sumo_args: Sequence[str] = (),
-        glosa: Any = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
@@ -234,11 +232,8 @@ class TSCParallelEnv(ParallelEnv):
         self._end_time = 0.0
         self.vehicle_records: list[VehicleRecord] = []
         self.episode_metrics: dict[str, float] | None = None
-        # GLOSA vehicles that read the lights' announcements (forl_ma.glosa); also sets
-        # self.forecast_channel, into which a FoRL wrapper publishes.
-        from forl_ma.glosa.attach import attach_glosa  # lazy: the glosa package imports this module
-
-        self.glosa = attach_glosa(self, glosa) if glosa is not None else None
+        # the GlosaSystem, set by forl_ma.glosa.attach_glosa (GLOSA is attached from outside)
+        self.glosa = None
 
     # ------------------------------------------------------------------ spaces
     def observation_space(self, agent: str) -> spaces.Box:
