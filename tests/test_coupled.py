@@ -148,9 +148,9 @@ def test_uses_the_glosa_channel_of_the_env():
 
     raw = arterial_v0.parallel_env(episode_seconds=12)
     try:
-        attach_glosa(raw, {"penetration": 1.0})
-        share = ForecastSharingWrapper(raw, None, {"B0": ["A0"]}, horizon=2)
-        assert share.channel is raw.forecast_channel
+        system = attach_glosa(raw, {"penetration": 1.0})
+        share = ForecastSharingWrapper(raw, system.channel, {"B0": ["A0"]}, horizon=2)
+        assert share.channel is raw.glosa.channel
         env = FoRLWrapper(share, horizon=3, channel=share.channel, step_length=raw.delta_t)
         env.reset(seed=0)
         obs, *_ = env.step({a: np.array([2, 3, 0]) for a in env.agents})
@@ -192,14 +192,17 @@ def test_upstream_neighbours():
 
 
 def test_coupled_forl_signals_train_on_arterial():
+    import functools
     import pickle
 
     from forl_ma.agents.forl_ppo import FoRLPPO
-    from forl_ma.coupling.forecast_sharing import CoupledEnvFactory
+    from forl_ma.envs.spec import EnvSpec, SharingSpec, build_env
+    from forl_ma.forl.spec import ForecastSpec
     from forl_ma.agents.vec_env import ParallelVecEnv
 
-    factory = CoupledEnvFactory("arterial_v0", {"episode_seconds": 60, "reward_scale": 0.01},
-                                forl={"horizon": 3, "kappa": 0.1}, share_horizon=3)
+    spec = EnvSpec("arterial_v0", kwargs={"episode_seconds": 60, "reward_scale": 0.01},
+                   sharing=SharingSpec(horizon=3), forecast=ForecastSpec(horizon=3, kappa=0.1))
+    factory = functools.partial(build_env, spec)
     factory = pickle.loads(pickle.dumps(factory))
     vec = ParallelVecEnv([factory], subprocess=False)
     try:

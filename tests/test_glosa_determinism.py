@@ -16,7 +16,7 @@ from forl_ma.envs import intersection_v0
 from forl_ma.glosa import attach_glosa
 env = intersection_v0.parallel_env(seed=3, episode_seconds=240)
 system = attach_glosa(env, {"penetration": 0.6, "seed": 5, "latency_s": 1.0})
-w = FoRLWrapper(env, horizon=5, channel=env.forecast_channel, step_length=env.delta_t)
+w = FoRLWrapper(env, horizon=5, channel=system.channel, step_length=env.delta_t)
 rng = np.random.default_rng(0)
 _, infos = w.reset()
 while w.agents:

@@ -14,6 +14,8 @@ from forl_ma.glosa.spat import state_green
 from forl_ma.envs import intersection_v0
 from forl_ma.envs.tsc.controllers import FixedTimeController
 from forl_ma.glosa import GlosaConfig, attach_glosa
+from forl_ma.envs.spec import EnvSpec, build_env
+from forl_ma.forl.spec import ForecastSpec
 
 SECONDS = 240
 
@@ -136,7 +138,7 @@ def test_messages_never_used_before_their_latency(latency):
                 ages.append(e.sim_time - view.message.time)
 
         env.add_step_listener(check)
-        wrapper = FoRLWrapper(env, horizon=5, channel=env.forecast_channel, step_length=env.delta_t)
+        wrapper = FoRLWrapper(env, horizon=5, channel=system.channel, step_length=env.delta_t)
         run_fixed_time(env, wrapper, horizon=5)
         assert ages and min(ages) >= latency - 1e-9
         # with no latency the newest decision is read one second after it was taken
@@ -153,7 +155,7 @@ def test_wrong_forecasts_counted_and_release_mode_releases():
         env = make_env()
         try:
             system = attach_glosa(env, {"on_wrong": mode})
-            wrapper = FoRLWrapper(env, horizon=5, channel=env.forecast_channel, step_length=env.delta_t)
+            wrapper = FoRLWrapper(env, horizon=5, channel=system.channel, step_length=env.delta_t)
             rng = np.random.default_rng(0)
             _, infos = wrapper.reset()
             while wrapper.agents:  # executes a random action, forecasts other random ones
@@ -291,15 +293,15 @@ def test_config_round_trips_through_json():
     assert GlosaConfig.coerce(None) is None
 
 
-def test_attach_in_worker_processes_through_the_factory():
+def test_attach_in_worker_processes_through_build_env():
+    import functools
     import pickle
 
     from forl_ma.agents.vec_env import ParallelVecEnv
-    from forl_ma.glosa import GlosaEnvFactory
 
-    factory = GlosaEnvFactory("intersection_v0", {"episode_seconds": 30, "seed": 0}, {"penetration": 1.0},
-                              {"horizon": 5})
-    factory = pickle.loads(pickle.dumps(factory))
+    spec = EnvSpec("intersection_v0", kwargs={"episode_seconds": 30, "seed": 0}, glosa={"penetration": 1.0},
+                   forecast=ForecastSpec(horizon=5, kappa=0.0))
+    factory = pickle.loads(pickle.dumps(functools.partial(build_env, spec)))
     vec = ParallelVecEnv([factory, factory], subprocess=True)
     try:
         obs = vec.reset()
@@ -313,10 +315,10 @@ def test_attach_in_worker_processes_through_the_factory():
         vec.close()
     env = factory()  # in this process too: the FoRL wrapper publishes into the GLOSA channel
     try:
-        assert env.channel is env.unwrapped.forecast_channel
+        assert env.channel is env.unwrapped.glosa.channel
         env.reset(seed=0)
         env.step({"A0": np.zeros(5, dtype=np.int64)})
-        assert env.unwrapped.forecast_channel.last_published == {"A0": 0.0}
+        assert env.unwrapped.glosa.channel.last_published == {"A0": 0.0}
     finally:
         env.close()
 
@@ -337,31 +339,30 @@ def test_traci_backend_gives_the_same_advice():
     assert finite[0] == finite[1] and set(metrics[0]) == set(metrics[1])
 
 
-class _EnvWithGlosaOption(intersection_v0.raw_env):
-    """What the lead's ``glosa=`` constructor option does (one line at the end of __init__)."""
-
-    def __init__(self, glosa=None, **kwargs):
-        super().__init__(**kwargs)
-        self.glosa = attach_glosa(self, glosa) if glosa is not None else None
-
-
-def test_constructor_wiring_with_a_json_dict():
+def test_glosa_from_a_json_env_spec():
+    """GLOSA options given as JSON (``--glosa '{...}'``) reach the fleet through build_env."""
     import json
 
-    env = _EnvWithGlosaOption(glosa=json.loads('{"penetration": 1.0, "latency_s": 1.0}'), seed=0, episode_seconds=60)
+    env = build_env(EnvSpec("intersection_v0", kwargs={"seed": 0, "episode_seconds": 60},
+                            glosa=json.loads('{"penetration": 1.0, "latency_s": 1.0}'),
+                            forecast=ForecastSpec(horizon=5, kappa=0.0)))
+    raw = env.unwrapped
     try:
-        assert env.glosa.config.latency_s == 1.0 and env.forecast_channel is env.glosa.channel
-        wrapper = FoRLWrapper(env, horizon=5, channel=getattr(env, "forecast_channel", None), step_length=env.delta_t)
-        run_fixed_time(env, wrapper, horizon=5)
-        assert env.glosa.fleet.stats["min_message_age_s"] >= 1.0
-        assert env.glosa.fleet.stats["advised_vehicle_s"] > 0
+        assert raw.glosa.config.latency_s == 1.0 and env.channel is raw.glosa.channel
+        run_fixed_time(raw, env, horizon=5)
+        assert raw.glosa.fleet.stats["min_message_age_s"] >= 1.0
+        assert raw.glosa.fleet.stats["advised_vehicle_s"] > 0
     finally:
         env.close()
-    plain = _EnvWithGlosaOption(seed=0, episode_seconds=9)
+    plain = build_env(EnvSpec("intersection_v0", kwargs={"seed": 0, "episode_seconds": 9}))
     try:
-        assert plain.glosa is None and getattr(plain, "forecast_channel", None) is None
+        assert plain.glosa is None
     finally:
         plain.close()
+    with pytest.raises(TypeError, match="unknown GLOSA options"):
+        EnvSpec("intersection_v0", glosa={"penetraton": 1.0})
+    with pytest.raises(ValueError, match="not an env option"):
+        EnvSpec("intersection_v0", kwargs={"glosa": {"penetration": 1.0}})
 
 
 def test_empty_group_has_nan_means():
@@ -382,7 +383,7 @@ def test_confidence_filter_shortens_what_the_fleet_receives():
         env = make_env(episode_seconds=60)
         try:
             system = attach_glosa(env, {"confidence_tau": tau})
-            wrapper = FoRLWrapper(env, horizon=4, channel=env.forecast_channel, step_length=env.delta_t)
+            wrapper = FoRLWrapper(env, horizon=4, channel=system.channel, step_length=env.delta_t)
             _, infos = wrapper.reset()
             while wrapper.agents:
                 wrapper.set_forecast_probabilities("A0", [1.0, 0.9, 0.4, 0.9])  # step 2 unconfident

@@ -15,20 +15,22 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    from forl_ma.runs.training import TrainConfig, train
+    from forl_ma.runs.training import train
+    from tests.configs import run_config
 
     root = tmp_path_factory.mktemp("runs")
     small = dict(n_steps=128, batch_size=64, n_epochs=1)
     out = {}
     for name, method in (("ppo", "ppo"), ("forl", "rc")):
-        cfg = TrainConfig(env="lunarlander_v0", method=method, horizon=3, kappa=0.1, timesteps=256, seed=0,
-                          n_envs=2, algo_kwargs=small)
+        forl = dict(horizon=3, kappa=0.1) if method != "ppo" else {}
+        cfg = run_config(env="lunarlander_v0", method=method, timesteps=256, seed=0, n_envs=2, algo_kwargs=small,
+                         **forl)
         out[name] = train(cfg, root / name, progress_bar=False, print_every_s=None)
     return out
 
 
 def _probe(args_list):
-    from forl_ma.probes.cli import main
+    from forl_ma.cli import main
 
     return main(["probe", *args_list])
 
@@ -83,12 +85,13 @@ def test_probe_cli_bad_inputs(tmp_path, capsys):
 
 
 def test_sb3_policy_outputs_match_predict(runs):
-    from forl_ma.runs.training import EnvFactory, load_run
+    from forl_ma.envs.spec import build_env
+    from forl_ma.runs.training import load_run
     from forl_ma.probes.policies import SB3Policy
 
     for name in ("ppo", "forl"):
         config, model = load_run(runs[name])
-        env = EnvFactory.from_config(config)()
+        env = build_env(config.env)
         obs, _ = env.reset(seed=0)
         batch = np.stack([obs["agent_0"]] * 3)
         out = SB3Policy(model).act(batch)

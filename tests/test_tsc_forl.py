@@ -24,8 +24,10 @@ def test_forl_wrapper_on_intersection():
 @pytest.mark.slow
 def test_short_forl_training_run(tmp_path):
     training = pytest.importorskip("forl_ma.runs.training")
-    cfg = training.TrainConfig(env="intersection_v0", env_kwargs={"episode_seconds": 90}, method="rc+lc",
-                               horizon=3, timesteps=128, n_envs=2, subprocess=True, net_arch=[32, 32],
-                               algo_kwargs={"n_steps": 32, "batch_size": 32, "n_epochs": 1})
+    from tests.configs import run_config
+
+    cfg = run_config(env="intersection_v0", env_kwargs={"episode_seconds": 90}, method="rc+lc",
+                     horizon=3, timesteps=128, n_envs=2, subprocess=True, net_arch=[32, 32],
+                     algo_kwargs={"n_steps": 32, "batch_size": 32, "n_epochs": 1})
     run = training.train(cfg, tmp_path / "run", progress_bar=False, print_every_s=None)
     assert (run / "model.zip").exists()
