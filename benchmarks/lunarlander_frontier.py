@@ -35,11 +35,13 @@ import time
 from pathlib import Path
 
 from forl_ma.runs.evaluation import evaluate_policy
-from forl_ma.runs.training import EnvFactory, TrainConfig, finetune, load_run, train
+from forl_ma.envs.spec import EnvSpec
+from forl_ma.runs.config import AlgoSpec, RunConfig
+from forl_ma.runs.training import finetune, load_run, train
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 #: (name, method, kappa, lam): the paper sweeps κ for RC and λ for LC; RC+LC combines them.
-#: A fifth element, when present, holds further ``TrainConfig`` fields (``_ent0``: the entropy
+#: A fifth element, when present, holds further loss-spec fields (``_ent0``: the entropy
 #: bonus on the executed head only, ``entropy_heads="executed"``).
 SETTINGS = [
     ("ppo", "ppo", 0.0, 0.0),
@@ -88,14 +90,16 @@ def run_one(args: tuple) -> dict:
     elif not _finished(run_dir):
         if (run_dir / "model.zip").exists():
             (run_dir / "model.zip").unlink()
-        cfg = TrainConfig(env="lunarlander_v0", method=method, horizon=5, kappa=kappa, lam=lam, beta=1.0,
-                          timesteps=timesteps, seed=seed, **extra)
+        forl = method != "ppo"
+        cfg = RunConfig.for_method(method, EnvSpec("lunarlander_v0"),
+                                   forecast=dict(horizon=5, kappa=kappa, beta=1.0) if forl else None,
+                                   loss=dict(lam=lam, **extra) if forl else None, timesteps=timesteps,
+                                   algo=AlgoSpec(seed=seed))
         print(f"[{name}] training {timesteps:,} steps", flush=True)
         train(cfg, run_dir, progress_bar=False, print_every_s=60)
     config, model = load_run(run_dir)
     method = config.method
-    factory = EnvFactory.from_config(config)
-    result = evaluate_policy(model, factory, episodes=episodes, deterministic=True, seed=10_000 + seed)
+    result = evaluate_policy(model, config.env, episodes=episodes, deterministic=True, seed=10_000 + seed)
     run_info = json.loads((run_dir / "run.json").read_text())
     row = {
         "name": name, "method": method, "kappa": config.kappa, "lam": config.lam, "entropy_heads": config.entropy_heads, "horizon": config.horizon if config.forl else None,

@@ -22,12 +22,18 @@ import time
 
 import torch as th
 
-from forl_ma.runs.training import TrainConfig, build_model, build_vec_env
+from forl_ma.envs.spec import EnvSpec
+from forl_ma.runs.config import AlgoSpec, RunConfig
+from forl_ma.runs.training import build_model, build_vec_env
 from forl_ma.utils import write_json_atomic
 
 
 def time_one(method: str, steps: int, seed: int) -> float:
-    cfg = TrainConfig(env="lunarlander_v0", method=method, horizon=5, kappa=0.05, lam=0.5, timesteps=steps, seed=seed)
+    forl = method != "ppo"
+    cfg = RunConfig.for_method(method, EnvSpec("lunarlander_v0"),
+                               forecast=dict(horizon=5, kappa=0.05 if "rc" in method else 0.0) if forl else None,
+                               loss=dict(lam=0.5 if "lc" in method else 0.0) if forl else None,
+                               timesteps=steps, algo=AlgoSpec(seed=seed)).resolved()
     venv = build_vec_env(cfg)
     model = build_model(cfg, venv)
     t0 = time.perf_counter()

@@ -96,7 +96,9 @@ def discover_runs(root: Path = FRONTIER) -> dict[str, Path]:
 
 
 def train_missing(runs: dict[str, Path], steps: int, root: Path) -> dict[str, Path]:
-    from forl_ma.runs.training import TrainConfig, train
+    from forl_ma.envs.spec import EnvSpec
+    from forl_ma.runs.config import RunConfig
+    from forl_ma.runs.training import train
 
     for name, method in (("ppo", "ppo"), ("forl", "rc")):
         if name in runs:
@@ -104,7 +106,8 @@ def train_missing(runs: dict[str, Path], steps: int, root: Path) -> dict[str, Pa
         run = root / f"{name}_{steps}"
         if not _finished(run):
             print(f"training {name} for {steps:,} steps into {run}", flush=True)
-            train(TrainConfig(env="lunarlander_v0", method=method, horizon=5, kappa=0.1, timesteps=steps, seed=0),
+            forecast = dict(horizon=5, kappa=0.1) if method != "ppo" else None
+            train(RunConfig.for_method(method, EnvSpec("lunarlander_v0"), forecast=forecast, timesteps=steps),
                   run, progress_bar=False, print_every_s=60)
         runs[name] = run
     return runs

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from forl_ma.runs.evaluation import evaluate_policy
-from forl_ma.runs.training import EnvFactory, load_run
-from forl_ma.envs import make_parallel_env
+from forl_ma.envs.spec import EnvSpec, build_env
+from forl_ma.runs.training import load_run
 from forl_ma.envs.tsc.controllers import ActuatedController, make_controllers
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
@@ -33,11 +33,11 @@ CONTROLLERS = ("fixed_time", "actuated", "max_pressure", "greedy")
 def controller_row(kind: str, env_name: str, env_kwargs: dict, episodes: int, seed: int) -> dict:
     kwargs = dict(env_kwargs)
     if kind == "actuated":
-        probe = make_parallel_env(env_name, **env_kwargs)
+        probe = build_env(EnvSpec(env_name, kwargs=env_kwargs))
         agents = list(probe.possible_agents)
         probe.close()
         kwargs.update(ActuatedController.env_kwargs(*agents))
-    result = evaluate_policy(lambda env: make_controllers(env.unwrapped, kind), lambda: make_parallel_env(env_name, **kwargs),
+    result = evaluate_policy(lambda env: make_controllers(env.unwrapped, kind), EnvSpec(env_name, kwargs=kwargs),
                              episodes=episodes, seed=seed)
     return summarise(kind, result)
 
@@ -69,11 +69,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{kind:<14} done in {time.time() - t0:.0f} s", flush=True)
     for run in a.runs:
         config, model = load_run(run)
-        if config.env_kwargs.get("episode_seconds", a.episode_seconds) != a.episode_seconds:
-            print(f"{Path(run).name}: trained on {config.env_kwargs['episode_seconds']} s episodes, "
+        if config.env.kwargs.get("episode_seconds", a.episode_seconds) != a.episode_seconds:
+            print(f"{Path(run).name}: trained on {config.env.kwargs['episode_seconds']} s episodes, "
                   f"evaluated on {a.episode_seconds} s like the controllers", flush=True)
-        factory = EnvFactory.from_config(config, episode_seconds=a.episode_seconds)  # the controllers' episodes
-        result = evaluate_policy(model, factory, episodes=a.episodes, seed=a.seed)
+        env = config.env.replace(kwargs={"episode_seconds": a.episode_seconds})  # the controllers' episodes
+        result = evaluate_policy(model, env, episodes=a.episodes, seed=a.seed)
         row = summarise(Path(run).name, result)
         row["IF"] = result.get("IF")
         rows.append(row)
