@@ -37,7 +37,7 @@ def test_shipped_checkpoints_record_their_commands():
         assert run["command"][1] in ("train", "finetune") and run["command"][0].endswith("forl-ma")
     assert (CHECKPOINTS / "COMMANDS.sh").exists()
     config = json.loads((CHECKPOINTS / "forl5_glosa_ft" / "config.json").read_text())
-    assert config["init_from"].endswith("forl5") and config["env_kwargs"]["glosa"]["penetration"] == 1.0
+    assert config["init_from"].endswith("forl5") and config["env"]["glosa"]["penetration"] == 1.0
 
 
 def test_demo_on_shipped_checkpoints(tmp_path, capsys):
@@ -56,7 +56,7 @@ def test_demo_trains_its_own_agents(tmp_path, capsys):
     summary = _check_outputs(out, capsys)
     assert summary["checkpoints"] == str(out / "runs")
     ft = json.loads((out / "runs" / "forl5_glosa_ft" / "config.json").read_text())
-    assert ft["init_from"] == str(out / "runs" / "forl5") and "glosa" in ft["env_kwargs"]
+    assert ft["init_from"] == str(out / "runs" / "forl5") and ft["env"]["glosa"] is not None
 
 
 def test_demo_names_missing_checkpoints(tmp_path, capsys):
