@@ -17,7 +17,6 @@ and the dataclass's default. Every expected failure ends as one line
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -27,9 +26,12 @@ from forl_ma.agents.vec_env import WorkerError
 from forl_ma.envs.registry import registered_envs
 from forl_ma.envs.spec import EnvSpec, SharingSpec
 from forl_ma.forl.spec import ENTROPY_HEADS, ForecastSpec, LossConditioningSpec
+from forl_ma.experiments.demo import run_demo
 from forl_ma.probes.cli import add_probe_parser, run_probe
 from forl_ma.runs.cli_options import add_fields, given_fields
 from forl_ma.runs.config import ALGOS, FINETUNE_OVERRIDES, METHODS, AlgoSpec, RunConfig
+from forl_ma.runs.evaluation import evaluate_policy
+from forl_ma.runs.training import finetune, load_run, train
 from forl_ma.utils import write_json_atomic
 from forl_ma.utils.cli_args import json_object
 
@@ -90,16 +92,12 @@ def train_config(a: argparse.Namespace) -> RunConfig:
 
 
 def cmd_train(a) -> int:
-    from forl_ma.runs.training import train  # noqa: PLC0415 (torch and SB3 load only for commands that train)
-
     run_dir = train(train_config(a), a.out)
     print(f"run saved in {run_dir}")
     return 0
 
 
 def cmd_finetune(a) -> int:
-    from forl_ma.runs.training import finetune  # noqa: PLC0415 (heavy: torch, SB3)
-
     overrides = {**given_fields(a, ForecastSpec), **given_fields(a, LossConditioningSpec)}
     run_dir = finetune(a.run, a.out, a.timesteps, a.env_kwargs, overrides=overrides, glosa=a.glosa)
     print(f"fine-tuned run saved in {run_dir}")
@@ -107,9 +105,6 @@ def cmd_finetune(a) -> int:
 
 
 def cmd_evaluate(a) -> int:
-    from forl_ma.runs.evaluation import evaluate_policy  # noqa: PLC0415 (heavy: torch, SB3)
-    from forl_ma.runs.training import load_run  # noqa: PLC0415
-
     out = Path(a.json) if a.json else Path(a.run) / "eval.json"
     if out.is_dir():
         raise IsADirectoryError(f"--json {out} is a folder; give a file name")
@@ -133,8 +128,6 @@ def format_evaluation(result: dict) -> str:
 
 
 def cmd_demo(a) -> int:
-    from forl_ma.experiments.demo import run_demo  # noqa: PLC0415 (heavy: SUMO, torch, matplotlib)
-
     return run_demo(a)
 
 

@@ -21,9 +21,11 @@ import time
 
 import numpy as np
 
+from forl_ma.envs import intersection_v0
 from forl_ma.envs.spec import EnvSpec, build_env
+from forl_ma.envs.tsc.network import build_signals, read_net
 from forl_ma.forl.spec import ForecastSpec
-from forl_ma.glosa.trajectories import TrajectoryRecorder
+from forl_ma.glosa.trajectories import TrajectoryRecorder, approach_links, plot_time_space
 from forl_ma.probes.policies import PolicyOutput, ProbePolicy
 from forl_ma.runs.rollout import as_policies, rollout
 
@@ -199,9 +201,6 @@ def format_table(table: list[dict]) -> str:
 def busiest_approach(recorders: dict, window: tuple[float, float]) -> tuple[str, list[int], int]:
     """The approach with the most recorded vehicle-seconds in ``window`` [s]: (edge, its link
     indices, its through-lane link shown as the signal band)."""
-    from forl_ma.envs import intersection_v0
-    from forl_ma.envs.tsc.network import build_signals, read_net
-    from forl_ma.glosa.trajectories import approach_links
 
     net = intersection_v0.NET_FILE
     lanes = build_signals(read_net(net), net)[TLS].link_lanes
@@ -220,7 +219,6 @@ def busiest_approach(recorders: dict, window: tuple[float, float]) -> tuple[str,
 def plot_rows(recorders: dict, path: str, window: tuple[float, float]) -> str:
     """Figure-5-style time-space plot of the recorded rows (label → TrajectoryRecorder) on the
     busiest approach; returns ``path``."""
-    from forl_ma.glosa.trajectories import plot_time_space
 
     approach, links, signal_link = busiest_approach(recorders, window)
     plot_time_space(recorders, path, links, t_window=window, signal_link=signal_link,

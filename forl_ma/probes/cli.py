@@ -9,14 +9,14 @@ writes ``probe_report.json`` / ``probe_report.csv`` into ``--out``. With two tar
 ``--state-visitation`` it also runs the Table 2 test (SAP_IS trained on the first target's
 data, evaluated on the nearest-neighbour subset matched to the second's test states).
 
-Wiring (forl_ma/cli.py): ``add_probe_parser(subparsers)`` adds the sub-command;
-``args.func`` is set to :func:`run_probe`, which returns the exit status.
+Wiring (forl_ma/cli.py): ``add_probe_parser(subparsers)`` adds the sub-command and ``main``
+calls :func:`run_probe`; a bad input raises, and ``forl-ma``'s error boundary prints it as one
+line (exit status 2).
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
