@@ -72,10 +72,6 @@ class TSCParallelEnv(ParallelEnv):
             when ``demand`` is given).
         config: a ready :class:`~forl_ma.envs.tsc.config.TrafficConfig` (then no other
             settings may be given).
-        glosa: None, a :class:`forl_ma.glosa.GlosaConfig` or a plain dict of its fields: equip
-            vehicles with GLOSA speed advice built from what the lights announce on
-            ``env.forecast_channel`` (see :func:`forl_ma.glosa.attach_glosa`); episode metrics
-            then also come split by equipped / unequipped vehicles.
         **settings: any :class:`TrafficConfig` field (``delta_t=3``, ``co2="none"``, ...; units
             and meaning there); ``observation_fn`` / ``reward_fn`` are accepted for
             ``observation`` / ``reward``.
@@ -84,12 +80,16 @@ class TSCParallelEnv(ParallelEnv):
         TypeError: an unknown keyword argument.
         ValueError: an invalid setting (the message names it).
         NetworkError: a missing or malformed network / route / additional file.
+
+    GLOSA vehicles are attached from outside (:func:`forl_ma.envs.spec.build_env` with an
+    ``EnvSpec(glosa={...})``, or :func:`forl_ma.glosa.attach_glosa`), which sets
+    :attr:`glosa`; episode metrics then also come split by equipped / unequipped vehicles.
     """
 
     metadata = {"name": "tsc_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True}
 
     def __init__(self, net_file: str | None = None, route_file: str | None = None, *,
-                 config: TrafficConfig | None = None, glosa: Any = None, **settings: Any) -> None:
+                 config: TrafficConfig | None = None, **settings: Any) -> None:
         self.config = cfg = self._build_config(net_file, route_file, config, settings)
         self.render_mode = cfg.render_mode
         self.backend = cfg.backend
@@ -132,13 +132,8 @@ class TSCParallelEnv(ParallelEnv):
         self.vehicle_records: list[VehicleRecord] = []
         self.episode_metrics: dict[str, float] | None = None
 
-        # ---- GLOSA wiring (one block; forl_ma.glosa.attach owns it) -------------------------
-        # Vehicles that read the lights' announcements; also sets self.forecast_channel, into
-        # which a FoRL wrapper publishes. Lazy import: the glosa package imports this module.
-        from forl_ma.glosa.attach import attach_glosa
-
-        self.glosa = attach_glosa(self, glosa) if glosa is not None else None
-        # ---- end of GLOSA wiring -------------------------------------------------------------
+        # the GlosaSystem, set by forl_ma.glosa.attach_glosa (GLOSA is attached from outside)
+        self.glosa = None
 
     @staticmethod
     def _build_config(net_file, route_file, config, settings) -> TrafficConfig:
@@ -158,7 +153,7 @@ class TSCParallelEnv(ParallelEnv):
         unknown = sorted(set(settings) - set(TrafficConfig.field_names()))
         if unknown:
             raise TypeError(f"unknown keyword arguments {unknown}; the env accepts "
-                            f"{sorted(TrafficConfig.field_names()) + ['config', 'glosa']}")
+                            f"{sorted(TrafficConfig.field_names()) + ['config']}")
         if net_file is None:
             raise TypeError("net_file is required (a SUMO .net.xml)")
         return TrafficConfig(net_file=net_file, route_file=route_file, **settings)

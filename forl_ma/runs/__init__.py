@@ -1,0 +1,1 @@
+"""Run management: configs, training into run folders, evaluation, metrics logging."""
