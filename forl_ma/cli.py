@@ -5,6 +5,7 @@
     forl-ma train --env pettingzoo.sisl.pursuit_v6 --method rc --timesteps 20000 --out runs/pursuit
     forl-ma evaluate runs/ll_forl --episodes 20
     forl-ma demo
+    forl-ma check pettingzoo.sisl.pursuit_v6      # PettingZoo API tests + FoRL invariants; exit 1 on a failure
 
 The training flags are generated from the config dataclasses (:mod:`forl_ma.runs.cli_options`):
 every field of :class:`~forl_ma.envs.spec.EnvSpec`, :class:`~forl_ma.forl.spec.ForecastSpec`,
@@ -32,6 +33,7 @@ from forl_ma.runs.cli_options import add_fields, given_fields
 from forl_ma.runs.config import ALGOS, FINETUNE_OVERRIDES, METHODS, AlgoSpec, RunConfig
 from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.runs.training import finetune, load_run, train
+from forl_ma.testing.check import add_check_parser, run_check
 from forl_ma.utils import write_json_atomic
 from forl_ma.utils.cli_args import json_object
 
@@ -151,6 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timesteps", type=int, default=None, help="with --train: steps per agent (default 50,000)")
     p.add_argument("--ft-timesteps", type=int, default=None, help="with --train: GLOSA fine-tuning steps (default 20,000)")
     add_probe_parser(sub, parents=[common])
+    add_check_parser(sub, parents=[common])
     return parser
 
 
@@ -159,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
     handlers = {"train": cmd_train, "evaluate": cmd_evaluate, "finetune": cmd_finetune, "demo": cmd_demo,
-                "probe": run_probe}
+                "probe": run_probe, "check": run_check}
     try:
         return handlers[a.command](a)
     except KeyboardInterrupt as exc:

@@ -30,7 +30,6 @@ import argparse
 import concurrent.futures
 import contextlib
 import functools
-import importlib
 import io
 import math
 import multiprocessing
@@ -50,7 +49,7 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 from pettingzoo.utils import aec_to_parallel, parallel_to_aec
 from pettingzoo.utils.wrappers import BaseParallelWrapper
 
-from forl_ma.envs import ENV_MODULES, make_parallel_env
+from forl_ma.envs.registry import env_factory, make_parallel_env
 from forl_ma.forl import FoRLWrapper
 from forl_ma.utils.cli_args import json_object
 
@@ -113,42 +112,15 @@ class CheckReport(list):
 
 # ---------------------------------------------------------------------- env specs
 def resolve_env_spec(spec: str, env_kwargs: dict | None = None) -> EnvFactory:
-    """A picklable zero-argument factory for an env spec.
+    """A picklable zero-argument factory for an env spec (an env reference as
+    :func:`forl_ma.envs.registry.make_parallel_env` takes it: a registered name, a
+    PettingZoo-style module ``package.module`` or ``package.module:factory``).
 
-    Args:
-        spec: a registered name (``"lunarlander_v0"``, see :data:`forl_ma.envs.ENV_MODULES`), a
-            PettingZoo-style module with ``parallel_env()`` (``"pettingzoo.sisl.pursuit_v6"``) or
-            ``"package.module:factory"``.
-        env_kwargs: keyword arguments for the env.
-    Returns:
-        a callable building a new ParallelEnv on each call (AEC-only envs are converted).
     Raises:
         ValueError: when the spec names nothing importable, naming the spec.
     """
-    kwargs = dict(env_kwargs or {})
-    if spec in ENV_MODULES:
-        return functools.partial(_build_registered, spec, kwargs)
-    module_name, _, attr = spec.partition(":")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        known = ", ".join(sorted(ENV_MODULES))
-        raise ValueError(
-            f"env spec {spec!r} is neither a registered env ({known}) nor an importable module: {exc}"
-        ) from None
-    name = attr or ("parallel_env" if hasattr(module, "parallel_env") else "env")
-    if not callable(getattr(module, name, None)):
-        raise ValueError(f"env spec {spec!r}: module {module_name} has no callable {name!r}")
-    return functools.partial(_build_from_module, module_name, name, kwargs)
-
-
-def _build_registered(name: str, kwargs: dict) -> ParallelEnv:
-    return make_parallel_env(name, **kwargs)
-
-
-def _build_from_module(module_name: str, attr: str, kwargs: dict) -> ParallelEnv:
-    env = getattr(importlib.import_module(module_name), attr)(**kwargs)
-    return aec_to_parallel(env) if isinstance(env, AECEnv) else env
+    env_factory(spec)  # fails now, naming the spec, rather than inside the first check
+    return functools.partial(make_parallel_env, spec, **dict(env_kwargs or {}))
 
 
 @dataclass(frozen=True)
@@ -748,10 +720,11 @@ def _short(x: Any) -> str:
 
 
 # ---------------------------------------------------------------------- command line
-def add_check_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_check_parser(subparsers: Any, parents: Sequence[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
     """Add the ``check`` sub-command to a ``forl-ma`` argparse sub-parser collection."""
     p = subparsers.add_parser(
         "check",
+        parents=list(parents),
         help="check that an env passes PettingZoo's tests and the FoRL invariants",
         description="Run PettingZoo's parallel and AEC API tests and a seed test on ENV_SPEC, raw and "
         "FoRL-wrapped, and the FoRL invariants; exits 1 when any check fails.",
