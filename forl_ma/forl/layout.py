@@ -302,14 +302,27 @@ class ActionLayout:
             shape ((L-1)·n,) one-hot (discrete) or ((L-1)·d,) raw values, float32; zeros for None.
         """
         out = np.zeros(self.feedback_size, dtype=np.float32)
+        if forecasts is not None and self.discrete:
+            forecasts = [int(f) for f in forecasts]
+        self.write_feedback(out, 0, forecasts)
+        return out
+
+    def write_feedback(self, out: np.ndarray, offset: int, forecasts: Any | None) -> None:
+        """Write eq. 7's feedback into ``out[offset : offset + feedback_size]`` (zeros there),
+        without temporaries (the wrapper's hot path builds whole observations this way).
+
+        Args:
+            out: a zero-initialised 1-D array. offset: where the feedback starts.
+            forecasts: ``None`` (nothing written), L-1 Python ints (discrete) or (L-1, d) values.
+        """
         if forecasts is None or self.horizon == 1:
-            return out
+            return
         if self.discrete:
             n = self.size
-            out[[k * n + int(f) for k, f in enumerate(forecasts)]] = 1.0
+            for k, f in enumerate(forecasts):
+                out[offset + k * n + f] = 1.0
         else:
-            out[:] = np.asarray(forecasts, dtype=np.float32).reshape(-1)
-        return out
+            out[offset : offset + self.feedback_size] = np.asarray(forecasts, dtype=np.float32).reshape(-1)
 
     def encode_feedback_batch(self, forecasts: np.ndarray) -> np.ndarray:
         """Eq. 7's feedback of a batch: (B, L-1) ints → (B, (L-1)·n) one-hot, or

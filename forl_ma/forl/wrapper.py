@@ -304,21 +304,11 @@ class FoRLWrapper(BaseParallelWrapper):
     def _augment_obs(self, st: _AgentState, obs: Any, forecasts) -> Any:
         """S_t ⊕ feedback(forecasts) (eq. 7) in the agent's observation layout."""
         if st.flat:
-            if st.flat_box_obs and st.discrete:  # the common case, without temporaries
-                out = np.zeros(st.obs_dim, dtype=st.obs_dtype)
-                d = st.env_obs_size
-                out[:d] = obs
-                if forecasts is not None:
-                    n = st.size
-                    for k, f in enumerate(forecasts):
-                        out[d + k * n + f] = 1.0
-                return out
-            if st.flat_box_obs:
-                flat = np.asarray(obs, dtype=st.obs_dtype)
-            else:
-                flat = spaces.flatten(st.env_obs_space, obs).astype(st.obs_dtype, copy=False)
-            fb = st.layout.encode_feedback(forecasts)
-            return np.concatenate([flat, fb.astype(st.obs_dtype, copy=False)])
+            out = np.zeros(st.obs_dim, dtype=st.obs_dtype)
+            d = st.env_obs_size
+            out[:d] = obs if st.flat_box_obs else spaces.flatten(st.env_obs_space, obs)
+            st.layout.write_feedback(out, d, forecasts)  # forecasts: the ledger-ready ints / (L-1, d)
+            return out
         if st.dict_obs:
             return {"obs": obs, "forecast_feedback": st.layout.encode_feedback(forecasts)}
         return obs
