@@ -81,7 +81,8 @@ def test_subprocess_workers_run_and_report_errors():
     np.testing.assert_array_equal(obs, local.reset())
     obs, _, _, _ = venv.step(np.array([0, 2]))
     assert obs.shape == (2, 8)
-    procs = [h.process for h in venv._handles]
+    procs = venv.processes
+    assert len(procs) == 2
     venv.close()
     local.close()
     assert not any(p.is_alive() for p in procs)
