@@ -1,6 +1,11 @@
 """ParallelVecEnv: parameter-sharing slots, seeding, SB3 episode conventions, workers."""
 
 import functools
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -98,3 +103,104 @@ def test_forl_wrapped_env_in_vec_env_exposes_forecast_infos():
     _, _, _, infos = venv.step(np.array([[0, 1, 2]]))
     assert {"r_env", "r_pred", "forecast"} <= set(infos[0])
     venv.close()
+
+
+# Staying in step after failures --------------------------------------------------------------
+
+_lunar = functools.partial(make_parallel_env, "lunarlander_v0")
+
+
+def _seeded(venv, seed=5):
+    venv.seed(seed)
+    return venv.reset()
+
+
+@pytest.mark.parametrize("subprocess", [False, True])
+def test_invalid_action_in_one_worker_then_step_refused_until_reset(subprocess):
+    venv = ParallelVecEnv([_lunar, _lunar], subprocess=subprocess)
+    ref = ParallelVecEnv([_lunar, _lunar])
+    try:
+        _seeded(venv), _seeded(ref)
+        venv.step(np.array([0, 1]))
+        with pytest.raises(Exception, match="action|contain|invalid") as bad:
+            venv.step(np.array([0, 99]))  # copy 1 rejects its action; copy 0 has stepped
+        if subprocess:
+            assert isinstance(bad.value, WorkerError) and bad.value.worker == 1
+        # a correct step now would act on observations the caller never saw: refused, same cause
+        with pytest.raises(WorkerError, match="needs reset") as again:
+            venv.step(np.array([0, 1]))
+        assert str(bad.value).splitlines()[0].split(": ")[-1] in str(again.value)
+        # reset recovers; every reply is current (nothing one step late)
+        np.testing.assert_array_equal(_seeded(venv, 9), _seeded(ref, 9))
+        for actions in ([0, 1], [2, 3], [1, 1]):
+            obs, rew, dones, _ = venv.step(np.array(actions))
+            r_obs, r_rew, r_dones, _ = ref.step(np.array(actions))
+            np.testing.assert_array_equal(obs, r_obs)
+            np.testing.assert_array_equal(rew, r_rew)
+    finally:
+        venv.close()
+        ref.close()
+
+
+def test_killed_worker_is_named_with_its_signal_and_reset_replaces_it():
+    venv = ParallelVecEnv([_lunar, _lunar], subprocess=True)
+    try:
+        _seeded(venv)
+        for _ in range(3):
+            venv.step(np.array([0, 1]))
+        victim = venv.processes[1]
+        os.kill(victim.pid, signal.SIGKILL)
+        with pytest.raises(WorkerError, match=r"worker 1 \(pid \d+\) died: killed by signal 9 \(SIGKILL\)") as err:
+            venv.step(np.array([0, 1]))
+        assert err.value.worker == 1 and err.value.exitcode == -signal.SIGKILL
+        with pytest.raises(WorkerError, match="needs reset.*SIGKILL"):
+            venv.step(np.array([0, 1]))
+        obs = _seeded(venv)
+        assert obs.shape == (2, 8) and venv.processes[1].pid != victim.pid and venv.processes[1].is_alive()
+        obs, _, _, _ = venv.step(np.array([0, 1]))
+        assert obs.shape == (2, 8)
+    finally:
+        venv.close()
+
+
+def test_killed_libsumo_worker_is_a_worker_error_not_a_broken_pipe():
+    f = functools.partial(make_parallel_env, "intersection_v0", episode_seconds=60)
+    venv = ParallelVecEnv([f, f], subprocess=True)
+    try:
+        _seeded(venv)
+        venv.step(np.array([0, 0]))
+        os.kill(venv.processes[0].pid, signal.SIGKILL)
+        with pytest.raises(WorkerError, match=r"worker 0 .*SIGKILL"):
+            for _ in range(3):
+                venv.step(np.array([1, 1]))
+        obs = _seeded(venv)
+        obs, _, _, infos = venv.step(np.array([1, 1]))
+        assert obs.shape[0] == 2 and infos[0]["agent"] == "A0"
+    finally:
+        venv.close()
+
+
+_SCRIPT = """
+import functools
+from forl_ma.agents.vec_env import ParallelVecEnv
+from forl_ma.envs import make_parallel_env
+
+def run():
+    venv = ParallelVecEnv([functools.partial(make_parallel_env, "lunarlander_v0")], subprocess=True)
+    print("obs", venv.reset().shape)
+    venv.close()
+"""
+
+
+def test_script_without_main_guard_gets_a_clear_error_at_once(tmp_path):
+    unguarded, guarded = tmp_path / "unguarded.py", tmp_path / "guarded.py"
+    unguarded.write_text(_SCRIPT + "\nrun()\n")
+    # the guarded script checks only the guard itself (starting workers costs a fork server)
+    guarded.write_text("from forl_ma.agents.workers import check_main_guard\n"
+                       "if __name__ == '__main__':\n    check_main_guard()\n    print('guard ok')\n")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    bad = subprocess.run([sys.executable, str(unguarded)], capture_output=True, text=True, env=env, timeout=120)
+    assert bad.returncode != 0
+    assert "unguarded.py, line" in bad.stderr and 'if __name__ == "__main__":' in bad.stderr
+    good = subprocess.run([sys.executable, str(guarded)], capture_output=True, text=True, env=env, timeout=120)
+    assert good.returncode == 0 and "guard ok" in good.stdout, good.stderr

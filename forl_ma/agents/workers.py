@@ -29,6 +29,10 @@ from typing import Any, Sequence
 from forl_ma.agents.env_runner import EnvFactory, EnvRunner
 
 
+#: Modules the fork server imports before forking workers (what every worker needs).
+_PRELOAD = ("forl_ma.agents.workers",)
+
+
 class WorkerError(RuntimeError):
     """An env copy failed: an exception inside it, its worker process died, or the vec env is out
     of step after an earlier failure (then ``reset()`` recovers).
@@ -208,6 +212,11 @@ class WorkerPool:
             if method != "fork":
                 check_main_guard()
             self._ctx = mp.get_context(method)
+            if method == "forkserver":
+                # The fork server imports these once; each worker forks from it with torch and SB3
+                # loaded (1 s instead of ~30 s per worker on a loaded machine). No env module (and
+                # so no libsumo) is preloaded. Takes effect when the fork server first starts.
+                self._ctx.set_forkserver_preload(["__main__", *_PRELOAD])
         self.handles: list[_LocalHandle | _RemoteHandle] = []
         self._failed: set[int] = set()
         self._out_of_step: WorkerError | None = None
