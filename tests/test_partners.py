@@ -31,6 +31,8 @@ def _partner_actions(venv, agent="c0"):
 def test_scripted_partner_acts_in_the_runner_and_only_trained_agents_are_slots(subprocess):
     venv = ParallelVecEnv([_toy, _toy], subprocess=subprocess, partners={"c0": scripted})
     assert venv.num_envs == 4 and [a for _, a in venv.slot_agents] == ["d0", "d1", "d0", "d1"]
+    grouping = json.loads(json.dumps(venv.grouping()))
+    assert grouping["groups"] == {"agents": ["d0", "d1"]} and grouping["partners"]["c0"].endswith(".scripted")
     model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0)
     model.learn(256)
     for received in _partner_actions(venv):

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
 
 from forl_ma.forl import FoRLWrapper
 from forl_ma.agents.vec_env import ParallelVecEnv, WorkerError
@@ -142,16 +144,28 @@ def test_invalid_action_in_one_worker_then_step_refused_until_reset(subprocess):
         ref.close()
 
 
+class _KillWorker(BaseCallback):
+    """Kills worker 1 with SIGKILL after ``at`` training steps (a crash mid-rollout)."""
+
+    def __init__(self, at):
+        super().__init__()
+        self.at, self.victim = at, None
+
+    def _on_step(self):
+        if self.n_calls == self.at:
+            self.victim = self.training_env.processes[1]
+            os.kill(self.victim.pid, signal.SIGKILL)
+        return True
+
+
 def test_killed_worker_is_named_with_its_signal_and_reset_replaces_it():
     venv = ParallelVecEnv([_lunar, _lunar], subprocess=True)
     try:
-        _seeded(venv)
-        for _ in range(3):
-            venv.step(np.array([0, 1]))
-        victim = venv.processes[1]
-        os.kill(victim.pid, signal.SIGKILL)
+        model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0)
+        kill = _KillWorker(at=10)
         with pytest.raises(WorkerError, match=r"worker 1 \(pid \d+\) died: killed by signal 9 \(SIGKILL\)") as err:
-            venv.step(np.array([0, 1]))
+            model.learn(64, callback=kill)
+        victim = kill.victim
         assert err.value.worker == 1 and err.value.exitcode == -signal.SIGKILL
         with pytest.raises(WorkerError, match="needs reset.*SIGKILL"):
             venv.step(np.array([0, 1]))

@@ -28,7 +28,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from forl_ma.agents.env_runner import EnvFactory
-from forl_ma.agents.partners import PartnerSpec, to_wire
+from forl_ma.agents.partners import PartnerSpec, describe_partner, to_wire
 from forl_ma.agents.workers import WorkerError, WorkerPool
 
 __all__ = ["EnvFactory", "ParallelVecEnv", "WorkerError", "partner_kwargs"]
@@ -97,6 +97,7 @@ class ParallelVecEnv(VecEnv):
         if not env_fns:
             raise ValueError("ParallelVecEnv needs at least one env factory")
         kw = partner_kwargs(agents, partners)
+        self._partner_names = {a: describe_partner(spec) for a, spec in kw["partners"].items()}
         trained = kw.pop("trained", None)
         kw["groups"] = None if trained is None else {"agents": trained}
         self._pool = WorkerPool(env_fns, kw, subprocess=subprocess, start_method=start_method)
@@ -122,6 +123,11 @@ class ParallelVecEnv(VecEnv):
         self._env_seeds: list[int] | None = None
         self._actions: np.ndarray | None = None
         super().__init__(len(self.slot_agents), obs_space, act_space)
+
+    def grouping(self) -> dict:
+        """``{"groups": {"agents": [trained agents]}, "partners": {agent: description}}``
+        (JSON-able; the same shape as :meth:`GroupedVecEnv.grouping`, for run folders)."""
+        return {"groups": {"agents": [a for e, a in self.slot_agents if e == 0]}, "partners": dict(self._partner_names)}
 
     @property
     def closed(self) -> bool:
