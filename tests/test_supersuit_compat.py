@@ -7,9 +7,9 @@ import pytest
 
 ss = pytest.importorskip("supersuit")
 
-from forl_ma.forl import FoRLWrapper
 from forl_ma.agents.forl_ppo import FoRLPPO
 from forl_ma.envs import lunarlander_v0
+from forl_ma.forl import FoRLWrapper
 from tests.toy_envs import ToyEnv
 
 

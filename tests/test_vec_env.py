@@ -12,9 +12,9 @@ import pytest
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
-from forl_ma.forl import FoRLWrapper
 from forl_ma.agents.vec_env import ParallelVecEnv, WorkerError
 from forl_ma.envs import make_parallel_env
+from forl_ma.forl import FoRLWrapper
 from tests.toy_envs import ToyEnv
 
 
@@ -135,8 +135,8 @@ def test_invalid_action_in_one_worker_then_step_refused_until_reset(subprocess):
         # reset recovers; every reply is current (nothing one step late)
         np.testing.assert_array_equal(_seeded(venv, 9), _seeded(ref, 9))
         for actions in ([0, 1], [2, 3], [1, 1]):
-            obs, rew, dones, _ = venv.step(np.array(actions))
-            r_obs, r_rew, r_dones, _ = ref.step(np.array(actions))
+            obs, rew, _, _ = venv.step(np.array(actions))
+            r_obs, r_rew, _, _ = ref.step(np.array(actions))
             np.testing.assert_array_equal(obs, r_obs)
             np.testing.assert_array_equal(rew, r_rew)
     finally:
@@ -213,8 +213,8 @@ def test_script_without_main_guard_gets_a_clear_error_at_once(tmp_path):
     guarded.write_text("from forl_ma.agents.workers import check_main_guard\n"
                        "if __name__ == '__main__':\n    check_main_guard()\n    print('guard ok')\n")
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
-    bad = subprocess.run([sys.executable, str(unguarded)], capture_output=True, text=True, env=env, timeout=120)
+    bad = subprocess.run([sys.executable, str(unguarded)], capture_output=True, text=True, env=env, timeout=120, check=False)
     assert bad.returncode != 0
     assert "unguarded.py, line" in bad.stderr and 'if __name__ == "__main__":' in bad.stderr
-    good = subprocess.run([sys.executable, str(guarded)], capture_output=True, text=True, env=env, timeout=120)
+    good = subprocess.run([sys.executable, str(guarded)], capture_output=True, text=True, env=env, timeout=120, check=False)
     assert good.returncode == 0 and "guard ok" in good.stdout, good.stderr

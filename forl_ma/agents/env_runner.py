@@ -15,7 +15,8 @@ episode entry), ``infos[i]["dead"] = True``.
 from __future__ import annotations
 
 import time
-from typing import Any, Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from pettingzoo import ParallelEnv
@@ -45,8 +46,8 @@ def group_by_spaces(env: ParallelEnv, agents: Sequence[str]) -> dict[str, list[s
     keyed: list[tuple[tuple[Any, Any], list[str]]] = []
     for a in agents:
         key = (env.observation_space(a), env.action_space(a))
-        for k, members in keyed:
-            if k == key:
+        for known, members in keyed:
+            if known == key:
                 members.append(a)
                 break
         else:
@@ -164,8 +165,8 @@ class EnvRunner:
         for a, partner in self.partners.items():
             if isinstance(partner, RandomPartner):
                 partner.seed(seed, self._partner_index[a])
-            elif callable(getattr(partner, "reset", None)):
-                partner.reset()
+            elif callable(reset := getattr(partner, "reset", None)):
+                reset()
         return [(self._stack(obs, g), [dict(infos.get(a, {})) for a in m]) for g, m in enumerate(self._group_agents)]
 
     def step(self, actions: Sequence[Sequence[Any]]) -> list[GroupStep]:
@@ -180,7 +181,7 @@ class EnvRunner:
         obs, rew, term, trunc, infos = self.env.step(joint)
         self._remember(obs, infos)
         finished = not self.env.agents
-        out: list[GroupStep] = []
+        out: list[Any] = []  # GroupStep per group (observations filled in after an auto-reset)
         slot = 0
         for g, members in enumerate(self._group_agents):
             n = len(members)

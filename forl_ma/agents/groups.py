@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import math
 import threading
-from typing import Any, Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from pettingzoo import ParallelEnv
@@ -51,7 +52,7 @@ def group_agents(
         stem (``"pursuer"``) or ``group_<k>``; JSON-able.
     """
     built = not isinstance(env, ParallelEnv)
-    e = env() if built else env
+    e: Any = env() if built else env
     try:
         taken = set(partner_kwargs(None, {k: None for k in (partners or {})})["partners"])
         chosen = list(agents) if agents is not None else [a for a in e.possible_agents if a not in taken]
@@ -121,7 +122,7 @@ class GroupedVecEnv:
         self._pending: dict[str, Any] = {}
         self._pending_kind: str | None = None
         self._generation = 0
-        self._outcome: tuple[dict | None, BaseException | None] = (None, None)
+        self._outcome: tuple[Any, BaseException | None] = (None, None)
         self._stop: BaseException | None = None
         self.vec_envs: dict[str, GroupVecEnv] = {
             g: GroupVecEnv(self, g, *descs[0]["spaces"][g]) for g in self._names
@@ -196,7 +197,7 @@ class GroupedVecEnv:
 
     def _reset(self) -> dict[str, tuple[np.ndarray, list[dict]]]:
         with self._lock:
-            seeds = self._env_seeds or [None] * self.n_env_copies
+            seeds: list[int | None] = [None] * self.n_env_copies if self._env_seeds is None else list(self._env_seeds)
             results = self._pool.reset([(seeds[e], self._options) for e in range(self.n_env_copies)])
             self._env_seeds, self._options = None, None
         return {g: (np.concatenate([r[gi][0] for r in results]), [i for r in results for i in r[gi][1]])
@@ -238,7 +239,7 @@ class GroupedVecEnv:
                 pending, self._pending = self._pending, {}
                 try:
                     self._outcome = (self._run(kind, pending), None)
-                except BaseException as exc:  # every group sees the same error
+                except BaseException as exc:  # noqa: BLE001 - every group sees (and re-raises) the same error
                     self._outcome = (None, exc)
                 self._generation += 1
                 self._cond.notify_all()
@@ -248,9 +249,9 @@ class GroupedVecEnv:
                 if self._generation == generation:
                     self._pending.pop(group, None)
                     raise _GroupsStopped(str(self._stop))
-            results, exc = self._outcome
-        if exc is not None:
-            raise exc
+            results, failure = self._outcome
+        if failure is not None:
+            raise failure
         return results[group]
 
     def _stop_all(self, reason: BaseException) -> None:
@@ -277,7 +278,8 @@ class GroupVecEnv(VecEnv):
         super().__init__(n, observation_space, action_space)
 
     def seed(self, seed: int | None = None) -> list[int | None]:
-        return self.owner.seed(seed)
+        seeds: list[int | None] = list(self.owner.seed(seed))
+        return seeds
 
     def set_options(self, options: list[dict] | dict | None = None) -> None:
         self.owner.set_options(options[0] if isinstance(options, list) else options)
@@ -353,8 +355,9 @@ def learn_groups(
     Returns:
         ``models``, trained. A group whose callback stops training early stops every group.
     Raises:
-        ValueError: models not covering the groups of one GroupedVecEnv, off-policy models,
-            different ``n_steps``, ``total_timesteps`` ≤ 0.
+        ValueError: models not covering the groups of one GroupedVecEnv, different ``n_steps``,
+            ``total_timesteps`` ≤ 0.
+        TypeError: an off-policy model (DQN, SAC, …).
         WorkerError / any exception a group's ``learn`` raised (the first one; the other groups
             are stopped first).
     """
@@ -366,7 +369,7 @@ def learn_groups(
     facades: dict[str, GroupVecEnv] = {}
     for g, model in models.items():
         if not isinstance(model, OnPolicyAlgorithm):
-            raise ValueError(f"group {g!r}: learn_groups trains on-policy SB3 models (PPO, A2C, …), "
+            raise TypeError(f"group {g!r}: learn_groups trains on-policy SB3 models (PPO, A2C, …), "
                              f"got {type(model).__name__}")
         facade = _facade(model)
         if facade is None:
@@ -396,7 +399,7 @@ def learn_groups(
             models[g].learn(rollouts * steps * facades[g].num_envs, callback=callbacks.get(g), **learn_kwargs)
         except _GroupsStopped:
             pass
-        except BaseException as exc:
+        except BaseException as exc:  # noqa: BLE001 - re-raised by the main thread
             errors[g] = exc
             owner._stop_all(exc)
         else:

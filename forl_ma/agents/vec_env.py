@@ -22,7 +22,8 @@ step (no bootstrapping, no episode entry), ``infos[i]["dead"] = True``.
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
@@ -146,7 +147,7 @@ class ParallelVecEnv(VecEnv):
         return list(self._env_seeds)
 
     def reset(self) -> np.ndarray:
-        seeds = self._env_seeds or [None] * self.n_env_copies
+        seeds: list[int | None] = [None] * self.n_env_copies if self._env_seeds is None else list(self._env_seeds)
         args = [(seeds[e], self._options[self._env_slices[e].start] or None) for e in range(self.n_env_copies)]
         results = self._pool.reset(args)
         self._env_seeds = None

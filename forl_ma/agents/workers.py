@@ -23,11 +23,12 @@ import os
 import signal
 import sys
 import traceback
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from types import FrameType
+from typing import Any
 
 from forl_ma.agents.env_runner import EnvFactory, EnvRunner
-
 
 #: Modules the fork server imports before forking workers (what every worker needs).
 _PRELOAD = ("forl_ma.agents.workers",)
@@ -86,20 +87,20 @@ def _worker(remote, parent_remote, env_fn: EnvFactory, runner_kwargs: dict) -> N
                 break
             try:
                 remote.send(("ok", getattr(runner, cmd)(*data)))
-            except Exception as exc:  # report, keep serving (the pool decides what happens next)
+            except Exception as exc:  # noqa: BLE001 - report, keep serving (the pool decides what happens next)
                 remote.send(("error", (type(exc).__name__, str(exc), traceback.format_exc())))
     except (EOFError, KeyboardInterrupt, BrokenPipeError):
         pass
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - construction failed: report it
         try:
             remote.send(("error", (type(exc).__name__, str(exc), traceback.format_exc())))
-        except Exception:
+        except Exception:  # noqa: BLE001, S110 - the parent is gone; nothing to report to
             pass
     finally:
         if runner is not None:
             try:
                 runner.close()
-            except Exception:
+            except Exception:  # noqa: BLE001, S110 - best-effort cleanup while exiting
                 pass
         remote.close()
 
@@ -119,7 +120,7 @@ class _LocalHandle:
     def send(self, cmd: str, *data) -> None:
         try:
             self._result, self._error = getattr(self.runner, cmd)(*data), None
-        except Exception as exc:  # delivered by recv, after every other copy has run
+        except Exception as exc:  # noqa: BLE001 - delivered by recv, after every other copy has run
             self._result, self._error = None, exc
 
     def recv(self) -> Any:
@@ -288,7 +289,7 @@ class WorkerPool:
                 e = envs[k]
                 try:
                     results[k] = self.handles[e].recv()
-                except Exception as exc:
+                except Exception as exc:  # noqa: BLE001 - collected, the first re-raised
                     errors[e] = exc
         except BaseException as exc:  # e.g. Ctrl-C: replies may be unread; rebuild everything at reset
             self._failed.update(envs)
@@ -317,7 +318,7 @@ class WorkerPool:
             for e in failed:
                 try:
                     self.handles[e].close()
-                except Exception:
+                except Exception:  # noqa: BLE001, S110 - replaced next; a dead copy may not close
                     pass
             for e, h in zip(failed, self._start(failed)):
                 self.handles[e] = h
@@ -331,7 +332,7 @@ class WorkerPool:
         for h in self.handles:
             try:
                 h.close()
-            except Exception:
+            except Exception:  # noqa: BLE001, S110 - close the others regardless
                 pass
 
     @property
@@ -356,7 +357,7 @@ def check_main_guard() -> None:
     main_file = getattr(main, "__file__", None)
     if not main_file:
         return
-    frame = sys._getframe(1)
+    frame: FrameType | None = sys._getframe(1)
     while frame is not None:
         if frame.f_code.co_name == "<module>" and frame.f_globals.get("__name__") == "__main__":
             break
@@ -369,9 +370,9 @@ def check_main_guard() -> None:
     except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
         return
     for node in ast.walk(tree):
-        if isinstance(node, ast.If) and _is_main_test(node.test) and node.body:
-            if node.body[0].lineno <= line <= (node.body[-1].end_lineno or node.body[-1].lineno):
-                return
+        if (isinstance(node, ast.If) and _is_main_test(node.test) and node.body
+                and node.body[0].lineno <= line <= (node.body[-1].end_lineno or node.body[-1].lineno)):
+            return
     raise RuntimeError(
         f"{main_file}, line {line}: worker processes (subprocess=True) are started from the script's "
         "top level without an `if __name__ == \"__main__\":` guard. Each worker imports the script again "
