@@ -44,10 +44,15 @@ class ForecastMetricsCallback(BaseCallback):
         self._done_env: deque[float] = deque(maxlen=100)
         self._done_pred: deque[float] = deque(maxlen=100)
         self._done_len: deque[int] = deque(maxlen=100)
-        self._episodes = 0
-        self._t0 = time.time()
+        last = self.rows[-1] if self.rows else {}  # a resumed run continues its rows' counts
+        self._episodes = int(last.get("episodes", 0))
+        self._t0 = time.time() - float(last.get("wall_s", 0.0))
         self._last_print = 0.0
         self._reset_window()
+
+    def continue_from(self, rows: list[dict]) -> None:
+        """Resume: keep the ``rows`` written so far; episodes and wall time count on from the last."""
+        self.rows = [dict(r) for r in rows]
 
     def _reset_window(self) -> None:
         self._hits: dict[int, float] = defaultdict(float)

@@ -1,11 +1,15 @@
 """Training runs: a config dataclass, env factories, and a run folder that is never half-written.
 
-A run folder holds ``config.json`` (the exact :class:`TrainConfig`), ``run.json`` (status,
-timesteps, steps/s, command), ``metrics.csv``/``metrics.json`` (one row per rollout, see
-:class:`~forl_ma.runs.callbacks.ForecastMetricsCallback`), ``tb/`` (TensorBoard) and
-``model.zip``. Every file is written to a temporary name and renamed, so an interrupted run (Ctrl-C or
-SIGTERM) leaves complete files only: ``run.json`` then says ``"status": "interrupted"`` and
-``model.zip`` holds the policy as it was when interrupted.
+A run folder holds ``config.json`` (the exact :class:`TrainConfig`), ``run.json`` (status, pid,
+host, heartbeat, timesteps, steps/s, command), ``metrics.csv``/``metrics.json`` (one row per
+rollout, see :class:`~forl_ma.runs.callbacks.ForecastMetricsCallback`), ``tb/`` (TensorBoard),
+``checkpoints/`` (the model in a format that cannot run code: safetensors + JSON, see
+:mod:`forl_ma.runs.checkpoint`; written every ``checkpoint_every`` steps and at the end) and
+``model.zip`` (SB3's own format, for SB3 users; never read by forl-ma unless trusted). See
+:mod:`forl_ma.runs.run_folder` for locking, status and the layout. Every file is written to a
+temporary name and renamed, so an interrupted run (Ctrl-C or SIGTERM) leaves complete files
+only: ``run.json`` then says ``"status": "interrupted"`` and the last checkpoint holds the
+policy as it was at the last rollout boundary; :func:`resume` continues it.
 
 Methods (paper section 4): ``ppo`` (plain SB3 PPO on the raw env, no forecasts), ``rc``
 (FoRL wrapper with κ, λ = 0), ``lc`` (κ = 0, λ > 0), ``rc+lc`` (both).
@@ -22,9 +26,7 @@ import contextlib
 import dataclasses
 import json
 import os
-import signal
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,12 +35,24 @@ from typing import Any
 import torch as th
 from pettingzoo import ParallelEnv
 
+from stable_baselines3.common.callbacks import CallbackList
+
 from forl_ma.runs.callbacks import ForecastMetricsCallback
+from forl_ma.runs.checkpoint import capture, load_checkpoint, load_sb3_zip, read_snapshot, restore
+from forl_ma.runs.run_folder import (
+    CheckpointCallback,
+    RunFolder,
+    latest_checkpoint,
+    signals_as_interrupt,
+    signals_deferred,
+    unsafe_env_options,
+)
 from forl_ma.agents.forl_ppo import ENTROPY_HEADS, FoRLA2C, FoRLPPO
 from forl_ma.forl.wrapper import FoRLWrapper
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.envs.registry import make_parallel_env
-from forl_ma.utils import write_json_atomic
+from forl_ma.utils import write_csv_atomic, write_json_atomic
+from forl_ma.utils.validation import require_finite
 
 METHODS = ("ppo", "rc", "lc", "rc+lc")
 ALGOS = ("ppo", "a2c")
@@ -208,30 +222,32 @@ def model_class(config: TrainConfig):
 
 
 def save_model_atomic(model, path: str | Path) -> Path:
-    """``model.save`` to a temporary zip in the same folder, then rename to ``path``."""
+    """``model.save`` (SB3's pickled zip, for SB3 interoperability) to a temporary zip in the
+    same folder, then rename to ``path``; on any error the temporary file is removed."""
     path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp.zip")
-    model.save(tmp)
-    os.replace(tmp, path)
+    tmp = path.with_name(f".{path.stem}.zip.tmp")
+    try:
+        with open(tmp, "wb") as fh:
+            model.save(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 
-@contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """Treat SIGTERM (``kill``, a CI or batch-system stop) like Ctrl-C while training, so the
-    run folder is closed properly (model saved, ``run.json`` says "interrupted")."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
+#: default steps between periodic checkpoints (rounded up to whole rollouts)
+CHECKPOINT_EVERY = 10_000
 
-    def handler(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
 
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+class CheckpointWriteError(OSError):
+    """Saving a run failed (disk full, read-only folder); the last good checkpoint is kept."""
+
+
+def _apply_forl_weights(model, config: TrainConfig) -> None:
+    """Set the loss-side FoRL settings (λ, β, entropy heads) of a loaded model from ``config``."""
+    if config.forl:
+        model.lam, model.forecast_beta, model.entropy_heads = config.lam, config.beta, config.entropy_heads
 
 
 def train(
@@ -240,59 +256,142 @@ def train(
     progress_bar: bool | None = None,
     print_every_s: float | None = 30.0,
     model=None,
+    *,
+    overwrite: bool = False,
+    resume: bool = False,
+    checkpoint_every: int | None = None,
 ) -> Path:
-    """Train one run into ``run_dir`` (created; an existing ``model.zip`` there is an error).
+    """Train one run into ``run_dir``; continue it if it is an unfinished run of the same config.
+
+    The folder is validated before anything is created (see
+    :meth:`forl_ma.runs.run_folder.RunFolder.open`): absent or empty → a new run; an
+    interrupted, failed or dead run of the same config → resumed from its last checkpoint;
+    anything else (another config, a finished run, a non-run folder) → FileExistsError unless
+    ``overwrite``. A checkpoint is written every ``checkpoint_every`` steps (at rollout
+    boundaries) and at the end; SIGTERM counts as Ctrl-C; signals during the final save are
+    held back until it is complete.
 
     Args:
         progress_bar: SB3's tqdm/rich bar (steps/s); default when stdout is a terminal.
         print_every_s: progress lines when there is no bar.
         model: continue training this model (fine-tuning) instead of building a new one.
+        overwrite: delete what ``run_dir`` holds first.
+        resume: ``run_dir`` must hold an unfinished run; it is continued.
+        checkpoint_every: steps between periodic checkpoints (default: the value the run was
+            started with, else :data:`CHECKPOINT_EVERY`).
     Returns:
         the run folder.
+    Raises:
+        FileExistsError / RunLockedError: ``run_dir`` is not acceptable or is being written.
+        CheckpointWriteError: the final save failed (the last periodic checkpoint is kept).
+        KeyboardInterrupt: after Ctrl-C / SIGTERM, once the run folder is closed.
     """
     run_dir = Path(run_dir)
-    if (run_dir / "model.zip").exists():
-        raise FileExistsError(f"{run_dir} already holds a trained model; choose another --out")
-    run_dir.mkdir(parents=True, exist_ok=True)
+    config_dict = config.to_dict()
+    require_finite("config", config_dict)
+    json.dumps(config_dict)  # (TypeError on a value config.json cannot hold)
+    with signals_as_interrupt():
+        folder = RunFolder.open(run_dir, config_dict, overwrite=overwrite, resume=resume)
+        with folder:
+            return _train_in(folder, config, progress_bar, print_every_s, model, checkpoint_every)
+
+
+def _train_in(folder: RunFolder, config: TrainConfig, progress_bar, print_every_s, model, checkpoint_every) -> Path:
+    run_dir = folder.path
     th.set_num_threads(config.torch_threads)
     if progress_bar is None:
         progress_bar = sys.stdout.isatty()
-    write_json_atomic(run_dir / "config.json", config.to_dict())
-    status = {"status": "running", "command": sys.argv, "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
-    write_json_atomic(run_dir / "run.json", status)
+    record = folder.record
+    every = int(checkpoint_every or record.get("checkpoint_every") or CHECKPOINT_EVERY)
+    if folder.mode == "new":
+        write_json_atomic(run_dir / "config.json", config.to_dict())
+    checkpoint = folder.latest() if folder.mode == "resume" else None
+    state = "running"
+    folder.start(command=sys.argv, checkpoint_every=every, from_step=0 if checkpoint is None else int(checkpoint.name))
     t0 = time.time()
     vec_env = None
     try:
+        resumed_from = None
         vec_env = build_vec_env(config)
+        if checkpoint is not None:
+            resumed_from = read_snapshot(checkpoint)
+            model = load_checkpoint(checkpoint, lambda env: build_model(config, env, tensorboard_log=str(run_dir / "tb")))
+            model.set_env(vec_env)
+            vec_env.seed(config.seed + model.num_timesteps)  # episodes restart here (env state is not stored)
+        elif model is None and folder.mode == "resume" and config.init_from:
+            _, model = load_run(config.init_from)  # a fine-tuning run killed before its first checkpoint
+            _apply_forl_weights(model, config)
         if model is None:
             model = build_model(config, vec_env, tensorboard_log=str(run_dir / "tb"))
-        else:
+        elif checkpoint is None:
             model.set_env(vec_env)
         steps0 = model.num_timesteps
-        callback = ForecastMetricsCallback(run_dir, None if progress_bar else print_every_s, steps0 + config.timesteps)
+        target = (int(resumed_from.state["extra"].get("target_timesteps", steps0 + config.timesteps))
+                  if resumed_from is not None else steps0 + config.timesteps)
+        folder.update(target_timesteps=target, timesteps=steps0)
+        callback = ForecastMetricsCallback(run_dir, None if progress_bar else print_every_s, target)
+        if resumed_from is not None:
+            callback.continue_from(resumed_from.state["extra"].get("metrics_rows", []))
+            write_csv_atomic(run_dir / "metrics.csv", callback.rows)
+            write_json_atomic(run_dir / "metrics.json", callback.rows)
+        checkpoints = CheckpointCallback(folder, every, callback, {"target_timesteps": target}, resumed_from)
         try:
-            with _sigterm_as_interrupt():
-                model.learn(config.timesteps, callback=callback, progress_bar=progress_bar, tb_log_name="run",
-                            reset_num_timesteps=steps0 == 0)
-            status["status"] = "completed"
+            if target > steps0:
+                model.learn(target - steps0, callback=CallbackList([callback, checkpoints]), progress_bar=progress_bar,
+                            tb_log_name="run", reset_num_timesteps=steps0 == 0)
+            state = "completed"
         except KeyboardInterrupt:
-            status["status"] = "interrupted"
-        wall = time.time() - t0
-        save_model_atomic(model, run_dir / "model.zip")
-        status.update(timesteps=int(model.num_timesteps), wall_s=round(wall, 1),
-                      steps_per_s=round((model.num_timesteps - steps0) / max(wall, 1e-9), 1))
-        write_json_atomic(run_dir / "run.json", status)
+            state = "interrupted"
+        with signals_deferred():
+            if state == "interrupted" and checkpoints.last is not None:
+                snapshot = checkpoints.last  # the last rollout boundary: weights, optimizer and counters agree
+                restore(model, snapshot)
+            else:
+                snapshot = capture(model, {"target_timesteps": target, "metrics_rows": list(callback.rows)})
+            wall = time.time() - t0
+            try:
+                folder.save(snapshot, final=state == "completed")
+                save_model_atomic(model, run_dir / "model.zip")
+            except OSError as exc:
+                last = folder.latest()
+                raise CheckpointWriteError(
+                    exc.errno, f"could not save the run in {run_dir} ({exc.strerror or exc}); "
+                    + (f"the last good checkpoint (step {int(last.name)}) is kept" if last else "no checkpoint was kept")
+                ) from exc
+            folder.finish(state, timesteps=int(model.num_timesteps), checkpoint_step=int(model.num_timesteps),
+                          wall_s=round(wall, 1), steps_per_s=round((model.num_timesteps - steps0) / max(wall, 1e-9), 1))
+    except KeyboardInterrupt:
+        if state == "running":  # during set-up: nothing trained yet
+            state = "interrupted"
+            with contextlib.suppress(OSError):
+                folder.finish("interrupted")
+        raise
     except Exception as exc:
-        if status["status"] == "running":
-            status.update(status="failed", error=f"{type(exc).__name__}: {exc}")
-            write_json_atomic(run_dir / "run.json", status)
+        if folder.record.get("status") == "running":
+            with contextlib.suppress(OSError):
+                folder.finish("failed", error=f"{type(exc).__name__}: {exc}")
         raise
     finally:
         if vec_env is not None:
             vec_env.close()
-    if status["status"] == "interrupted":
-        raise KeyboardInterrupt(f"training interrupted; partial run saved in {run_dir}")
+    if state == "interrupted":
+        raise KeyboardInterrupt(f"training interrupted; partial run saved in {run_dir} (resume: forl-ma train --resume {run_dir})")
     return run_dir
+
+
+def resume(run_dir: str | Path, **train_kwargs) -> Path:
+    """Continue the unfinished run in ``run_dir`` to its target step count, from its last
+    checkpoint, with the same config and metrics file (see :func:`train`).
+
+    What is and is not identical to an uninterrupted run: the steps, the config, the metrics
+    rows up to the checkpoint and the model, optimizer, counters and RNG states at the
+    checkpoint are exactly those of the uninterrupted run. The envs' state at the checkpoint is
+    not stored: the resumed run resets its envs (seeded with ``seed + step``), so episodes
+    restart there and the training after the checkpoint follows another (but, in one thread and
+    one process, deterministic) trajectory. Steps after the last checkpoint are redone.
+    """
+    config = read_run_config(run_dir)
+    return train(config, run_dir, resume=True, **train_kwargs)
 
 
 def finetune(
@@ -301,6 +400,7 @@ def finetune(
     timesteps: int,
     env_kwargs: dict | None = None,
     overrides: dict | None = None,
+    trust_pickle: bool = False,
     **train_kwargs,
 ) -> Path:
     """Continue training the run in ``run_dir`` for ``timesteps`` more steps under changed env
@@ -310,23 +410,62 @@ def finetune(
 
     The new run's ``config.json`` records ``init_from`` and the merged settings.
     """
-    config, model = load_run(run_dir)
     overrides = dict(overrides or {})
     frozen = {"horizon", "method", "algo", "net_arch", "env", "feedback"} & set(overrides)
     if frozen:
         raise ValueError(f"fine-tuning cannot change {sorted(frozen)} (the model's spaces depend on them)")
+    config, model = load_run(run_dir, trust_pickle=trust_pickle)
     new = dataclasses.replace(config, env_kwargs={**config.env_kwargs, **(env_kwargs or {})}, timesteps=int(timesteps),
                               init_from=str(run_dir), **overrides)
-    if config.forl:
-        model.lam, model.forecast_beta, model.entropy_heads = new.lam, new.beta, new.entropy_heads
+    _apply_forl_weights(model, new)
     return train(new, out_dir, model=model, **train_kwargs)
 
 
-def load_run(run_dir: str | Path, device: str = "cpu"):
-    """Return ``(config, model)`` of a finished run folder."""
+def read_run_config(run_dir: str | Path, trust_pickle: bool = False) -> TrainConfig:
+    """The :class:`TrainConfig` in ``run_dir/config.json``, checked before use.
+
+    Raises:
+        FileNotFoundError: no ``config.json``.
+        ValueError: not a JSON object, NaN/inf anywhere, or env options that would make the
+            simulator write files (``sumo_args`` outputs, ``additional_files``) unless
+            ``trust_pickle`` (the caller trusts the folder).
+    """
+    path = Path(run_dir) / "config.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{run_dir} is not a run folder (no config.json)")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON: {exc}") from None
+    if not isinstance(data, dict) or not data:
+        raise ValueError(f"{path} must hold a non-empty JSON object")
+    require_finite(str(path), data)
+    unsafe = unsafe_env_options(data.get("env_kwargs") or {})
+    if unsafe and not trust_pickle:
+        raise ValueError(f"{path} sets env options that make the simulator write or read extra files "
+                         f"({', '.join(unsafe)}); refusing them from a run folder (pass --trust-pickle if you trust it)")
+    return TrainConfig.from_dict(data)
+
+
+def load_run(run_dir: str | Path, device: str = "cpu", trust_pickle: bool = False):
+    """Return ``(config, model)`` of a run folder, without running any code stored in it.
+
+    The model is rebuilt from ``config.json`` and the spaces stored with the latest checkpoint
+    (``checkpoints/latest.json``), then its safetensors weights are loaded. A folder with only
+    an SB3 ``model.zip`` (made elsewhere or by an older forl-ma) is read only with
+    ``trust_pickle=True``, since reading it unpickles its contents.
+
+    Raises:
+        FileNotFoundError: not a run folder.
+        UntrustedPickleError: only a ``model.zip`` and ``trust_pickle`` is False.
+    """
     run_dir = Path(run_dir)
-    cfg_path, model_path = run_dir / "config.json", run_dir / "model.zip"
-    if not cfg_path.exists() or not model_path.exists():
-        raise FileNotFoundError(f"{run_dir} is not a run folder (needs config.json and model.zip)")
-    config = TrainConfig.from_dict(json.loads(cfg_path.read_text()))
-    return config, model_class(config).load(model_path, device=device)
+    config = read_run_config(run_dir, trust_pickle=trust_pickle)
+    checkpoint = latest_checkpoint(run_dir)
+    if checkpoint is not None:
+        model = load_checkpoint(checkpoint, lambda env: build_model(config, env))
+        model.policy.to(device)
+        return config, model
+    if (run_dir / "model.zip").exists():
+        return config, load_sb3_zip(run_dir / "model.zip", model_class(config), trust_pickle=trust_pickle, device=device)
+    raise FileNotFoundError(f"{run_dir} is not a run folder (needs config.json and checkpoints/latest.json)")
