@@ -36,7 +36,10 @@ def _add_train(sub) -> None:
     p.add_argument("--subprocess", action=argparse.BooleanOptionalAction, default=None,
                    help="one worker process per env copy (default: on for SUMO envs, which libsumo needs)")
     p.add_argument("--algo-kwargs", type=json_object, default={}, help="JSON object of SB3 hyperparameters")
-    p.add_argument("--out", required=True, help="run folder to create")
+    p.add_argument("--out", default=None, help="run folder to create (or an unfinished run of the same config to continue)")
+    p.add_argument("--resume", default=None, metavar="RUN", help="continue the interrupted/killed run RUN to its target steps")
+    p.add_argument("--overwrite", action="store_true", help="delete what --out holds first")
+    p.add_argument("--checkpoint-every", type=int, default=None, help="steps between checkpoints (default 10,000)")
 
 
 def _add_evaluate(sub) -> None:
@@ -47,6 +50,7 @@ def _add_evaluate(sub) -> None:
     p.add_argument("--seed", type=int, default=10_000)
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON env options overriding the run's")
     p.add_argument("--json", default=None, help="output file (default RUN/eval.json)")
+    p.add_argument("--trust-pickle", action="store_true", help="also read SB3 .zip models (unpickling runs code: only your own files)")
 
 
 def _add_finetune(sub) -> None:
@@ -55,25 +59,32 @@ def _add_finetune(sub) -> None:
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON env options merged into the run's")
     p.add_argument("--timesteps", type=int, required=True)
     p.add_argument("--out", required=True, help="run folder to create")
+    p.add_argument("--trust-pickle", action="store_true", help="also read SB3 .zip models (unpickling runs code: only your own files)")
 
 
 def cmd_finetune(a) -> int:
     from forl_ma.runs.training import finetune
 
-    run_dir = finetune(a.run, a.out, a.timesteps, a.env_kwargs)
+    run_dir = finetune(a.run, a.out, a.timesteps, a.env_kwargs, trust_pickle=a.trust_pickle)
     print(f"fine-tuned run saved in {run_dir}")
     return 0
 
 
 def cmd_train(a) -> int:
-    from forl_ma.runs.training import train
+    from forl_ma.runs.training import resume, train
+
+    if a.resume is not None:
+        print(f"run saved in {resume(a.resume, checkpoint_every=a.checkpoint_every)}")
+        return 0
+    if a.out is None:
+        raise ValueError("--out (or --resume RUN) is required")
 
     cfg = TrainConfig(
         env=a.env, env_kwargs=a.env_kwargs, method=a.method, algo=a.algo, horizon=a.horizon, kappa=a.kappa,
         beta=a.beta, lam=a.lam, entropy_heads=a.entropy_heads, feedback=not a.no_feedback, timesteps=a.timesteps, seed=a.seed,
         n_envs=a.n_envs, subprocess=a.subprocess, algo_kwargs=a.algo_kwargs,
     )
-    run_dir = train(cfg, a.out)
+    run_dir = train(cfg, a.out, overwrite=a.overwrite, checkpoint_every=a.checkpoint_every)
     print(f"run saved in {run_dir}")
     return 0
 
@@ -83,7 +94,7 @@ def cmd_evaluate(a) -> int:
     from forl_ma.runs.training import EnvFactory, load_run
     from forl_ma.utils import write_json_atomic
 
-    config, model = load_run(a.run)
+    config, model = load_run(a.run, trust_pickle=a.trust_pickle)
     result = evaluate_policy(model, EnvFactory.from_config(config, **a.env_kwargs), episodes=a.episodes,
                              deterministic=not a.stochastic, seed=a.seed)
     out = Path(a.json) if a.json else Path(a.run) / "eval.json"
@@ -101,6 +112,13 @@ def format_evaluation(result: dict) -> str:
     for h, v in result.get("ERR", {}).items():
         lines.append(f"ERR({h}) {v:.4f}")
     return "\n".join(lines)
+
+
+def cmd_status(a) -> int:
+    from forl_ma.runs.run_folder import status
+
+    print(status(a.run))
+    return 0
 
 
 def cmd_demo(a) -> int:
@@ -123,6 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--train", action="store_true", help="train the three agents first instead of loading checkpoints")
     p.add_argument("--timesteps", type=int, default=None, help="with --train: steps per agent (default 50,000)")
     p.add_argument("--ft-timesteps", type=int, default=None, help="with --train: GLOSA fine-tuning steps (default 20,000)")
+    p.add_argument("--trust-pickle", action="store_true", help="also read SB3 .zip models (unpickling runs code: only your own files)")
+    p = sub.add_parser("status", help="running, finished, interrupted, failed or dead: what became of a run folder")
+    p.add_argument("run", help="run folder made by `forl-ma train`")
     from forl_ma.probes.cli import add_probe_parser
 
     add_probe_parser(sub)
@@ -132,14 +153,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
-    handlers = {"train": cmd_train, "evaluate": cmd_evaluate, "finetune": cmd_finetune, "demo": cmd_demo}
+    handlers = {"train": cmd_train, "evaluate": cmd_evaluate, "finetune": cmd_finetune, "demo": cmd_demo,
+                "status": cmd_status}
     if a.command == "probe":
         from forl_ma.probes.cli import run_probe
 
         return run_probe(a)
     try:
         return handlers[a.command](a)
-    except (ValueError, KeyError, FileNotFoundError, FileExistsError, TypeError) as exc:
+    except (ValueError, KeyError, OSError, TypeError) as exc:
         print(f"forl-ma {a.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:

@@ -8,7 +8,9 @@ vehicle, travel time [s], mean ± std over ``--episodes`` seeded 1200 s episodes
 
 By default the agents are the checkpoints shipped in ``forl_ma/checkpoints/intersection_v0``,
 made by the project's own commands (each folder's ``run.json`` records its command; all of
-them are in ``COMMANDS.sh`` there). ``--train`` makes fresh ones with the same settings
+them are in ``COMMANDS.sh`` there; their weights are read from safetensors, never unpickled).
+``--train`` makes fresh ones under ``--out``/runs (a finished run there is reused, an
+unfinished one of the same settings resumed; nothing is deleted) with the same settings
 (about 10 minutes on 2 idle cores). Writes ``table.csv``, ``episodes.csv``, ``summary.json``
 and ``time_space.png`` (vehicle trajectories at the light, Figure 5 style) under ``--out``.
 
@@ -20,7 +22,6 @@ point (same machine kind and thread count: identical).
 from __future__ import annotations
 
 import json
-import shutil
 import time
 from pathlib import Path
 
@@ -52,15 +53,24 @@ def train_checkpoints(out: Path, timesteps: int, ft_timesteps: int) -> Path:
                              algo_kwargs=TRAIN_ALGO_KWARGS, method="rc+lc", horizon=5, **FORL_WEIGHTS),
     }
     for name, cfg in configs.items():
-        if (out / name).exists():
-            shutil.rmtree(out / name)
+        if _finished(out / name):
+            print(f"== reusing the finished run {out / name}", flush=True)
+            continue
         print(f"== training {name} on intersection_v0 for {timesteps:,} steps", flush=True)
-        train(cfg, out / name, print_every_s=15)
-    if (out / "forl5_glosa_ft").exists():
-        shutil.rmtree(out / "forl5_glosa_ft")
-    print(f"== fine-tuning forl5 under GLOSA for {ft_timesteps:,} steps", flush=True)
-    finetune(out / "forl5", out / "forl5_glosa_ft", ft_timesteps, {"glosa": dict(GLOSA_DEFAULTS)}, print_every_s=15)
+        train(cfg, out / name, print_every_s=15)  # resumes an unfinished run of this config; refuses other folders
+    if _finished(out / "forl5_glosa_ft"):
+        print(f"== reusing the finished run {out / 'forl5_glosa_ft'}", flush=True)
+    else:
+        print(f"== fine-tuning forl5 under GLOSA for {ft_timesteps:,} steps", flush=True)
+        finetune(out / "forl5", out / "forl5_glosa_ft", ft_timesteps, {"glosa": dict(GLOSA_DEFAULTS)}, print_every_s=15)
     return out
+
+
+def _finished(run_dir: Path) -> bool:
+    """A finished run folder (then ``--train`` reuses it; it never deletes anything)."""
+    from forl_ma.runs.run_folder import status
+
+    return (run_dir / "run.json").exists() and status(run_dir) == "finished"
 
 
 def run_demo(args) -> int:
@@ -73,12 +83,13 @@ def run_demo(args) -> int:
         source = train_checkpoints(out / "runs", args.timesteps or DEMO_TIMESTEPS, args.ft_timesteps or DEMO_FT_TIMESTEPS)
     else:
         source = Path(args.checkpoints) if args.checkpoints else CHECKPOINTS
-        missing = [n for n in set(ROWS.values()) - {None} if not (source / n / "model.zip").exists()]
+        missing = [n for n in set(ROWS.values()) - {None} if not (source / n / "config.json").exists()]
         if missing:
             raise SystemExit(f"forl-ma demo: no checkpoint {', '.join(sorted(missing))} under {source}; "
                              "run `forl-ma demo --train` to make them")
         print(f"== using the checkpoints in {source} (made by the commands in their run.json; --train makes new ones)")
-    models = {name: load_run(source / name) for name in sorted(set(ROWS.values()) - {None})}
+    trust = bool(getattr(args, "trust_pickle", False))
+    models = {name: load_run(source / name, trust_pickle=trust) for name in sorted(set(ROWS.values()) - {None})}
     glosa = dict(GLOSA_DEFAULTS)
     episodes, recorders = [], {}
     t_start = time.time()

@@ -58,9 +58,12 @@ def add_probe_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--no-q", action="store_true")
     p.add_argument("--q-sigma", type=float, default=0.05, help="Q neighbourhood: noise of sigma x state std")
     p.add_argument("--q-samples", type=_positive, default=2000)
+    p.add_argument("--trust-pickle", action="store_true",
+                   help="also read SB3 .zip models (unpickling runs code: only your own files)")
     p.add_argument("--forl-horizon", type=int, default=None, help="FoRL L for a continuous model zip")
     p.add_argument("--dataset-dir", default=None,
-                   help="folder for recorded datasets (one sub-folder per target; reused when present)")
+                   help="folder for recorded datasets (one sub-folder per target, named by a content hash of "
+                        "its config and weights; reused when present)")
     p.add_argument("--state-visitation", action="store_true",
                    help="with two targets: Table 2 test, SAP_IS of target 1 on the subset matched to target 2")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
@@ -76,7 +79,7 @@ def run_probe(args: argparse.Namespace) -> int:
     import torch
 
     from forl_ma.probes.loading import load_target
-    from forl_ma.probes.pipeline import probe_target
+    from forl_ma.probes.pipeline import probe_target, target_key
     from forl_ma.probes.report import ProbeConfig, format_table, write_report
     from forl_ma.probes.state_visitation import state_visitation_test
     from forl_ma.probes.transformer import TransformerConfig
@@ -97,10 +100,11 @@ def run_probe(args: argparse.Namespace) -> int:
     try:
         for i, tgt in enumerate(args.targets):
             target = load_target(tgt, env_name=args.env, env_kwargs=args.env_kwargs, forl=forl,
-                                 deterministic=not args.stochastic)
+                                 deterministic=not args.stochastic, trust_pickle=args.trust_pickle)
             if any(t.label == target.label for t, _ in datasets):
                 target.label = f"{target.label}#{i}"
-            ds_dir = None if args.dataset_dir is None else Path(args.dataset_dir) / target.label.replace("/", "_")
+            ds_dir = None if args.dataset_dir is None else (
+                Path(args.dataset_dir) / f"{target.label.replace('/', '_')}-{target_key(target, not args.stochastic)[:16]}")
             report, ds = probe_target(target, cfg, args.train, args.val, args.test, seed=args.seed,
                                       dataset_dir=ds_dir, deterministic=not args.stochastic)
             rows.extend(report["rows"])

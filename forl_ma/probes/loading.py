@@ -2,11 +2,11 @@
 
 Accepted targets:
 
-* a run folder with ``config.json`` and ``model.zip`` (``forl-ma train``): loaded with
+* a run folder with ``config.json`` and a checkpoint (``forl-ma train``): loaded with
   :func:`forl_ma.runs.training.load_run`; the env (with its FoRL wrapper, from the config's
   ``horizon``/``kappa``/``beta``/``feedback``) is rebuilt with ``EnvFactory.from_config``; one
   parameter-shared :class:`~forl_ma.probes.policies.SB3Policy` serves every agent;
-* a model ``.zip`` saved by SB3 (``PPO``/``FoRLPPO``): needs ``env_name``; a MultiDiscrete
+* a model ``.zip`` saved by SB3 (``PPO``/``FoRLPPO``): needs ``env_name`` and ``trust_pickle``; a MultiDiscrete
   action space (or explicit ``forl`` options) means a FoRL model, whose env is wrapped in
   ``FoRLWrapper(horizon=len(nvec), **forl)``;
 * ``controller:NAME`` (NAME a key of ``forl_ma.envs.tsc.controllers.CONTROLLERS``, e.g.
@@ -41,8 +41,16 @@ def load_target(
     forl: dict | None = None,
     deterministic: bool = True,
     label: str | None = None,
+    trust_pickle: bool = False,
 ) -> ProbeTarget:
-    """Build a :class:`ProbeTarget` from a run folder, model zip or ``controller:NAME``."""
+    """Build a :class:`ProbeTarget` from a run folder, model zip or ``controller:NAME``.
+
+    A run folder's model is read from safetensors (nothing in it is executed); a model
+    ``.zip`` can only be read by unpickling it and is refused unless ``trust_pickle``.
+
+    Raises:
+        forl_ma.runs.checkpoint.UntrustedPickleError: a model zip without ``trust_pickle``.
+    """
     env_kwargs = dict(env_kwargs or {})
     if target.startswith("controller:"):
         from forl_ma.envs import make_parallel_env
@@ -67,13 +75,13 @@ def load_target(
     if path.is_dir():
         from forl_ma.runs.training import EnvFactory, load_run
 
-        config, model = load_run(path)
+        config, model = load_run(path, trust_pickle=trust_pickle)
         overrides = env_kwargs
         if env_name is not None and env_name != config.env:
             raise ValueError(f"run {path} was trained on {config.env!r}, not {env_name!r}")
         env = EnvFactory.from_config(config, **overrides)()
         pol = SB3Policy(model, deterministic=deterministic, name=path.name)
-        info = {"kind": "run", "path": str(path), "config": config.to_dict()}
+        info = {"kind": "run", "path": str(path), "config": config.to_dict(), "env_kwargs": overrides}
         run_json = path / "run.json"
         if run_json.exists():
             try:
@@ -86,10 +94,11 @@ def load_target(
         from stable_baselines3 import PPO
 
         from forl_ma.envs import make_parallel_env
+        from forl_ma.runs.checkpoint import load_sb3_zip
 
         if env_name is None:
             raise ValueError(f"model file {path} needs --env (a run folder carries its env in config.json)")
-        model = PPO.load(path, device="cpu")
+        model = load_sb3_zip(path, PPO, trust_pickle=trust_pickle, device="cpu")
         env = make_parallel_env(env_name, **env_kwargs)
         space = model.action_space
         if isinstance(space, spaces.MultiDiscrete) or forl:

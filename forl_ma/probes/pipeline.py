@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import sys
 from pathlib import Path
 
@@ -9,8 +11,33 @@ from forl_ma.probes.dataset import ProbeDataset, load_dataset, save_dataset
 from forl_ma.probes.loading import ProbeTarget
 from forl_ma.probes.recording import record_dataset
 from forl_ma.probes.report import ProbeConfig, probe_dataset
+from forl_ma.runs.run_folder import latest_checkpoint
 
-__all__ = ["dataset_for", "probe_target"]
+__all__ = ["dataset_for", "probe_target", "target_key"]
+
+
+def target_key(target: ProbeTarget, deterministic: bool = True) -> str:
+    """Content hash (sha256, hex) of what a recorded dataset depends on: the target's kind, env
+    and options (``target.info`` minus paths), the action mode and, for a run folder or model
+    zip, the bytes of its config and weight files. Two targets with the same key record the
+    same data; a renamed or copied run keeps its key, a retrained one with the same folder
+    name gets a new one."""
+    info = {k: v for k, v in target.info.items() if k not in ("path", "run")}
+    digest = hashlib.sha256(json.dumps({"info": info, "deterministic": bool(deterministic)}, sort_keys=True,
+                                       default=str).encode())
+    path = target.info.get("path")
+    if path is not None:
+        path = Path(path)
+        if path.is_dir():
+            ckpt = latest_checkpoint(path)
+            files = [path / "config.json"] + (sorted(ckpt.iterdir()) if ckpt is not None else [path / "model.zip"])
+        else:
+            files = [path]
+        for file in files:
+            if file.name != "state.json" and file.is_file():  # (state.json also holds RNG states and metrics)
+                digest.update(file.name.encode())
+                digest.update(hashlib.sha256(file.read_bytes()).digest())
+    return digest.hexdigest()
 
 
 def dataset_for(
@@ -23,17 +50,20 @@ def dataset_for(
     deterministic: bool = True,
     progress: bool = True,
 ) -> ProbeDataset:
-    """Load ``dataset_dir`` if it holds a finished dataset of the same sizes and seed, else
-    record one (and save it there when ``dataset_dir`` is given)."""
+    """Load ``dataset_dir`` if it holds a finished dataset of the same target (by
+    :func:`target_key`), sizes and seed, else record one (and save it there when
+    ``dataset_dir`` is given)."""
+    key = target_key(target, deterministic)
     if dataset_dir is not None and (Path(dataset_dir) / "manifest.json").exists():
         ds = load_dataset(dataset_dir)
         m = ds.meta
-        if m.get("sizes") == {"train": n_train, "val": n_val, "test": n_test} and m.get("seed") == seed:
+        if (m.get("sizes") == {"train": n_train, "val": n_val, "test": n_test} and m.get("seed") == seed
+                and m.get("target_key") == key):
             print(f"reusing recorded dataset {dataset_dir}", file=sys.stderr)
             return ds
-        print(f"dataset in {dataset_dir} has other sizes/seed; recording anew", file=sys.stderr)
+        print(f"dataset in {dataset_dir} is of another target or has other sizes/seed; recording anew", file=sys.stderr)
     ds = record_dataset(target.env, target.policies, n_train, n_val, n_test, seed=seed, progress=progress,
-                        deterministic=deterministic, meta={"target": target.label, "target_info": target.info})
+                        deterministic=deterministic, meta={"target": target.label, "target_info": target.info, "target_key": key})
     if dataset_dir is not None:
         save_dataset(ds, dataset_dir)
     return ds

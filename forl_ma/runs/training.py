@@ -41,6 +41,7 @@ from forl_ma.runs.callbacks import ForecastMetricsCallback
 from forl_ma.runs.checkpoint import capture, load_checkpoint, load_sb3_zip, read_snapshot, restore
 from forl_ma.runs.run_folder import (
     CheckpointCallback,
+    CheckpointWriteError,
     RunFolder,
     latest_checkpoint,
     signals_as_interrupt,
@@ -240,10 +241,6 @@ def save_model_atomic(model, path: str | Path) -> Path:
 CHECKPOINT_EVERY = 10_000
 
 
-class CheckpointWriteError(OSError):
-    """Saving a run failed (disk full, read-only folder); the last good checkpoint is kept."""
-
-
 def _apply_forl_weights(model, config: TrainConfig) -> None:
     """Set the loss-side FoRL settings (λ, β, entropy heads) of a loaded model from ``config``."""
     if config.forl:
@@ -349,15 +346,12 @@ def _train_in(folder: RunFolder, config: TrainConfig, progress_bar, print_every_
             else:
                 snapshot = capture(model, {"target_timesteps": target, "metrics_rows": list(callback.rows)})
             wall = time.time() - t0
+            folder.save(snapshot, final=state == "completed")
             try:
-                folder.save(snapshot, final=state == "completed")
                 save_model_atomic(model, run_dir / "model.zip")
             except OSError as exc:
-                last = folder.latest()
-                raise CheckpointWriteError(
-                    exc.errno, f"could not save the run in {run_dir} ({exc.strerror or exc}); "
-                    + (f"the last good checkpoint (step {int(last.name)}) is kept" if last else "no checkpoint was kept")
-                ) from exc
+                raise CheckpointWriteError(exc.errno, f"could not write {run_dir / 'model.zip'} (SB3's copy; the "
+                                           f"checkpoint was saved) ({exc.strerror or exc})") from exc
             folder.finish(state, timesteps=int(model.num_timesteps), checkpoint_step=int(model.num_timesteps),
                           wall_s=round(wall, 1), steps_per_s=round((model.num_timesteps - steps0) / max(wall, 1e-9), 1))
     except KeyboardInterrupt:
