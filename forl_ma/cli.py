@@ -91,10 +91,14 @@ def cmd_train(a) -> int:
 
 def cmd_evaluate(a) -> int:
     from forl_ma.runs.evaluation import evaluate_policy
+    from forl_ma.runs.run_folder import status
     from forl_ma.runs.training import EnvFactory, load_run
     from forl_ma.utils import write_json_atomic
 
     config, model = load_run(a.run, trust_pickle=a.trust_pickle)
+    state = status(a.run) if (Path(a.run) / "run.json").exists() else "of unknown status"
+    if state != "finished":
+        print(f"note: run {a.run} is {state}; evaluating its last checkpoint", file=sys.stderr)
     result = evaluate_policy(model, EnvFactory.from_config(config, **a.env_kwargs), episodes=a.episodes,
                              deterministic=not a.stochastic, seed=a.seed)
     out = Path(a.json) if a.json else Path(a.run) / "eval.json"
