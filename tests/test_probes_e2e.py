@@ -60,11 +60,13 @@ def test_probe_cli_end_to_end_on_ppo_and_forl_runs(runs, tmp_path, capsys):
     assert vl["retention"]["0.0"]["3"] == 1.0 and 0 <= vl["retention"]["0.9"]["3"] <= 1
     sv = rep["state_visitation"]["per_agent"]["agent_0"]
     assert sv["variant"] == "SAP_IS" and sv["n_matched"] == 400
-    # recorded datasets were saved and are reused on a second run
-    assert (tmp_path / "data" / "ppo" / "manifest.json").exists()
+    # recorded datasets were saved, one folder per target named label-<content hash>
+    (ppo_data,) = (tmp_path / "data").glob("ppo-*")
+    assert (ppo_data / "manifest.json").exists()
     from forl_ma.probes.dataset import load_dataset
 
-    ds = load_dataset(tmp_path / "data" / "forl")
+    (forl_data,) = (tmp_path / "data").glob("forl-*")
+    ds = load_dataset(forl_data)
     te = ds.get("test", "agent_0")
     assert te.hidden.shape == (400, 256)  # last hidden layer of the 256-256 MLP
     assert te.forecasts.shape == (400, 3) and te.policy_obs.shape == (400, 8 + 2 * 4)

@@ -40,7 +40,7 @@ def add_probe_parser(subparsers) -> argparse.ArgumentParser:
         description=__doc__.split("\n\n")[0],
     )
     p.add_argument("targets", nargs="+", metavar="RUN_OR_CONTROLLER",
-                   help="run folder (config.json + model.zip), SB3 model .zip, or controller:NAME")
+                   help="run folder (config.json + checkpoints/), SB3 model .zip (--trust-pickle), or controller:NAME")
     p.add_argument("--env", default=None, help="env name (needed for model zips and controllers)")
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON object of env options")
     p.add_argument("--horizons", type=_positive, nargs="+", default=[2, 5, 10], help="forecast horizons h")

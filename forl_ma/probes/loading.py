@@ -113,5 +113,5 @@ def load_target(
         pol = SB3Policy(model, deterministic=deterministic, name=path.stem)
         return ProbeTarget(label or path.stem, env, {a: pol for a in env.possible_agents},
                            {"kind": "model", "path": str(path), "env": env_name, "forl": forl})
-    raise FileNotFoundError(f"{target!r} is neither a run folder (config.json + model.zip), a model .zip, "
+    raise FileNotFoundError(f"{target!r} is neither a run folder (config.json + checkpoints/), a model .zip, "
                             "nor controller:NAME")
