@@ -32,7 +32,8 @@ from forl_ma.probes.cli import add_probe_parser, run_probe
 from forl_ma.runs.cli_options import add_fields, given_fields
 from forl_ma.runs.config import ALGOS, FINETUNE_OVERRIDES, METHODS, AlgoSpec, RunConfig
 from forl_ma.runs.evaluation import evaluate_policy
-from forl_ma.runs.training import finetune, load_run, train
+from forl_ma.runs.run_folder import status
+from forl_ma.runs.training import CHECKPOINT_EVERY, finetune, load_run, resume, train
 from forl_ma.testing.check import add_check_parser, run_check
 from forl_ma.utils import write_json_atomic
 from forl_ma.utils.cli_args import json_object
@@ -52,7 +53,13 @@ def _add_train(sub, common) -> None:
     add_fields(p, ForecastSpec)
     add_fields(p, LossConditioningSpec, choices={"entropy_heads": ENTROPY_HEADS})
     add_fields(p, AlgoSpec, choices={"algo": ALGOS})
-    p.add_argument("--out", required=True, help="run folder to create")
+    p.add_argument("--out", default=None,
+                   help="run folder to create (or an unfinished run of the same config, which is continued)")
+    p.add_argument("--resume", default=None, metavar="RUN", help="continue the interrupted or killed run RUN to its "
+                   "target steps, from its last checkpoint (the other flags are ignored)")
+    p.add_argument("--overwrite", action="store_true", help="delete what --out holds first")
+    p.add_argument("--checkpoint-every", type=int, default=None,
+                   help=f"steps between checkpoints (default {CHECKPOINT_EVERY:,})")
 
 
 def _add_evaluate(sub, common) -> None:
@@ -64,6 +71,8 @@ def _add_evaluate(sub, common) -> None:
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON env options overriding the run's")
     p.add_argument("--glosa", type=json_object, default=None, help="JSON GLOSA options replacing the run's")
     p.add_argument("--json", default=None, help="output file (default RUN/eval.json)")
+    p.add_argument("--trust-pickle", action="store_true",
+                   help="also read SB3 .zip models and file-writing SUMO options (runs code: only your own files)")
 
 
 def _add_finetune(sub, common) -> None:
@@ -76,6 +85,8 @@ def _add_finetune(sub, common) -> None:
     add_fields(p, LossConditioningSpec, only=FINETUNE_OVERRIDES, choices={"entropy_heads": ENTROPY_HEADS})
     p.add_argument("--timesteps", type=int, required=True)
     p.add_argument("--out", required=True, help="run folder to create")
+    p.add_argument("--trust-pickle", action="store_true",
+                   help="also read SB3 .zip models and file-writing SUMO options (runs code: only your own files)")
 
 
 def train_config(a: argparse.Namespace) -> RunConfig:
@@ -94,14 +105,20 @@ def train_config(a: argparse.Namespace) -> RunConfig:
 
 
 def cmd_train(a) -> int:
-    run_dir = train(train_config(a), a.out)
+    if a.resume is not None:
+        print(f"run saved in {resume(a.resume, checkpoint_every=a.checkpoint_every)}")
+        return 0
+    if a.out is None:
+        raise ValueError("--out (or --resume RUN) is required")
+    run_dir = train(train_config(a), a.out, overwrite=a.overwrite, checkpoint_every=a.checkpoint_every)
     print(f"run saved in {run_dir}")
     return 0
 
 
 def cmd_finetune(a) -> int:
     overrides = {**given_fields(a, ForecastSpec), **given_fields(a, LossConditioningSpec)}
-    run_dir = finetune(a.run, a.out, a.timesteps, a.env_kwargs, overrides=overrides, glosa=a.glosa)
+    run_dir = finetune(a.run, a.out, a.timesteps, a.env_kwargs, overrides=overrides, glosa=a.glosa,
+                       trust_pickle=a.trust_pickle)
     print(f"fine-tuned run saved in {run_dir}")
     return 0
 
@@ -110,7 +127,10 @@ def cmd_evaluate(a) -> int:
     out = Path(a.json) if a.json else Path(a.run) / "eval.json"
     if out.is_dir():
         raise IsADirectoryError(f"--json {out} is a folder; give a file name")
-    config, model = load_run(a.run)
+    config, model = load_run(a.run, trust_pickle=a.trust_pickle)
+    state = status(a.run) if (Path(a.run) / "run.json").exists() else "of unknown status"
+    if state != "finished":
+        print(f"note: run {a.run} is {state}; evaluating its last checkpoint", file=sys.stderr)
     env = config.env.replace(kwargs=a.env_kwargs, **({"glosa": a.glosa} if a.glosa is not None else {}))
     result = evaluate_policy(model, env, episodes=a.episodes, deterministic=not a.stochastic, seed=a.seed)
     write_json_atomic(out, {"run": str(a.run), "config": config.to_dict(), **result})
@@ -133,6 +153,11 @@ def cmd_demo(a) -> int:
     return run_demo(a)
 
 
+def cmd_status(a) -> int:
+    print(status(a.run))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
@@ -152,6 +177,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--train", action="store_true", help="train the three agents first instead of loading checkpoints")
     p.add_argument("--timesteps", type=int, default=None, help="with --train: steps per agent (default 50,000)")
     p.add_argument("--ft-timesteps", type=int, default=None, help="with --train: GLOSA fine-tuning steps (default 20,000)")
+    p.add_argument("--trust-pickle", action="store_true",
+                   help="also read SB3 .zip models (unpickling runs code: only your own files)")
+    p = sub.add_parser("status", parents=[common],
+                       help="running, finished, interrupted, failed or dead: what became of a run folder")
+    p.add_argument("run", help="run folder made by `forl-ma train`")
     add_probe_parser(sub, parents=[common])
     add_check_parser(sub, parents=[common])
     return parser
@@ -162,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     a = parser.parse_args(argv)
     handlers = {"train": cmd_train, "evaluate": cmd_evaluate, "finetune": cmd_finetune, "demo": cmd_demo,
-                "probe": run_probe, "check": run_check}
+                "probe": run_probe, "check": run_check, "status": cmd_status}
     try:
         return handlers[a.command](a)
     except KeyboardInterrupt as exc:

@@ -12,7 +12,6 @@ import pytest
 from forl_ma.forl import Announcement, FoRLWrapper
 from forl_ma.glosa.spat import state_green
 from forl_ma.envs import intersection_v0
-from forl_ma.envs.tsc import TSCParallelEnv
 from forl_ma.envs.tsc.controllers import FixedTimeController
 from forl_ma.glosa import GlosaConfig, attach_glosa
 from forl_ma.envs.spec import EnvSpec, build_env

@@ -2,12 +2,12 @@
 
 Accepted targets:
 
-* a run folder with ``config.json`` and ``model.zip`` (``forl-ma train``): loaded with
+* a run folder with ``config.json`` and a checkpoint (``forl-ma train``): loaded with
   :func:`forl_ma.runs.training.load_run`; the env is rebuilt from the run's env spec with
   :func:`~forl_ma.envs.spec.build_env` (``env_kwargs`` override the run's options); one
   parameter-shared :class:`~forl_ma.probes.policies.SB3Policy` serves every agent;
 * a model ``.zip`` saved by SB3 (``PPO``/``FoRLPPO``): needs ``env_name`` (a registered name
-  or an import path); a MultiDiscrete action space (or explicit ``forl`` options) means a FoRL
+  or an import path) and ``trust_pickle`` (reading it unpickles it); a MultiDiscrete action space (or explicit ``forl`` options) means a FoRL
   model, whose env gets the forecast spec ``ForecastSpec(horizon=len(nvec), **forl)``;
 * ``controller:NAME`` (NAME a key of ``forl_ma.envs.tsc.controllers.CONTROLLERS``, e.g.
   ``fixed_time``, ``max_pressure``): one scripted controller per signal of ``env_name``.
@@ -26,6 +26,7 @@ from forl_ma.envs.spec import EnvSpec, build_env
 from forl_ma.envs.tsc import controllers as C
 from forl_ma.forl.spec import ForecastSpec
 from forl_ma.probes.policies import ControllerPolicy, ProbePolicy, SB3Policy
+from forl_ma.runs.checkpoint import load_sb3_zip
 from forl_ma.runs.training import load_run
 
 __all__ = ["ProbeTarget", "load_target"]
@@ -48,6 +49,7 @@ def load_target(
     forl: dict | None = None,
     deterministic: bool = True,
     label: str | None = None,
+    trust_pickle: bool = False,
 ) -> ProbeTarget:
     """Build a :class:`ProbeTarget` from a run folder, model zip or ``controller:NAME``.
 
@@ -56,8 +58,12 @@ def load_target(
         env_name: the env (registered name or import path) of a model zip or controllers.
         env_kwargs: env options (for a run folder: merged over the run's).
         forl: ForecastSpec fields for a model zip's FoRL wrapper.
+    A run folder's model is read from safetensors (nothing in it is executed); a model
+    ``.zip`` can only be read by unpickling it and is refused unless ``trust_pickle``.
+
     Raises:
         ValueError, FileNotFoundError: an unknown controller, a missing env, no such target.
+        forl_ma.runs.checkpoint.UntrustedPickleError: a model zip without ``trust_pickle``.
     """
     env_kwargs = dict(env_kwargs or {})
     if target.startswith("controller:"):
@@ -79,12 +85,12 @@ def load_target(
                                                       "env_kwargs": dict(spec.kwargs)})
     path = Path(target)
     if path.is_dir():
-        config, model = load_run(path)
+        config, model = load_run(path, trust_pickle=trust_pickle)
         if env_name is not None and env_name != config.env.label:
             raise ValueError(f"run {path} was trained on {config.env.label!r}, not {env_name!r}")
         env = build_env(config.env.replace(kwargs=env_kwargs))
         pol = SB3Policy(model, deterministic=deterministic, name=path.name)
-        info = {"kind": "run", "path": str(path), "config": config.to_dict()}
+        info = {"kind": "run", "path": str(path), "config": config.to_dict(), "env_kwargs": env_kwargs}
         run_json = path / "run.json"
         if run_json.exists():
             try:
@@ -95,7 +101,7 @@ def load_target(
     if path.suffix == ".zip" and path.exists():
         if env_name is None:
             raise ValueError(f"model file {path} needs --env (a run folder carries its env in config.json)")
-        model = PPO.load(path, device="cpu")
+        model = load_sb3_zip(path, PPO, trust_pickle=trust_pickle, device="cpu")
         space = model.action_space
         forecast = None
         if isinstance(space, spaces.MultiDiscrete) or forl:
@@ -109,5 +115,5 @@ def load_target(
         pol = SB3Policy(model, deterministic=deterministic, name=path.stem)
         return ProbeTarget(label or path.stem, env, {a: pol for a in env.possible_agents},
                            {"kind": "model", "path": str(path), "env": env_name, "forl": forl})
-    raise FileNotFoundError(f"{target!r} is neither a run folder (config.json + model.zip), a model .zip, "
+    raise FileNotFoundError(f"{target!r} is neither a run folder (config.json + checkpoints/), a model .zip, "
                             "nor controller:NAME")
