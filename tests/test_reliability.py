@@ -27,7 +27,9 @@ from forl_ma.cli import main as cli_main
 from forl_ma.runs import run_folder
 from forl_ma.runs.checkpoint import UntrustedPickleError, load_sb3_zip
 from forl_ma.runs.run_folder import CheckpointWriteError, RunFolder, RunLockedError, latest_checkpoint, status
-from forl_ma.runs.training import TrainConfig, load_run, resume, train
+from forl_ma.runs.config import RunConfig
+from forl_ma.runs.training import load_run, resume, train
+from tests.configs import run_config
 
 TINY = dict(n_envs=1, net_arch=[32, 32], algo_kwargs=dict(n_steps=256, batch_size=64, n_epochs=1))
 CLI_TINY = ["--n-envs", "1", "--algo-kwargs", '{"n_steps": 256, "batch_size": 64, "n_epochs": 1}']
@@ -55,7 +57,7 @@ def _evil_zip(path: Path, marker: Path) -> Path:
 
 def _evil_run(folder: Path, marker: Path, **config) -> Path:
     folder.mkdir(parents=True)
-    cfg = TrainConfig(env="lunarlander_v0", method="ppo", timesteps=256, **{**TINY, **config})
+    cfg = run_config(env="lunarlander_v0", method="ppo", timesteps=256, **{**TINY, **config})
     (folder / "config.json").write_text(json.dumps(cfg.to_dict()))
     (folder / "run.json").write_text(json.dumps({"status": "completed", "command": ["forl-ma", "train"]}))
     _evil_zip(folder / "model.zip", marker)
@@ -98,7 +100,7 @@ def test_no_load_path_unpickles_a_crafted_checkpoint(tmp_path, capsys):
 
 
 def test_a_run_folder_with_a_checkpoint_never_reads_its_zip(tmp_path):
-    run = train(TrainConfig(method="ppo", timesteps=256, **TINY), tmp_path / "run", print_every_s=None)
+    run = train(run_config(method="ppo", timesteps=256, **TINY), tmp_path / "run", print_every_s=None)
     marker = tmp_path / "marker"
     _evil_zip(run / "model.zip", marker)  # someone swapped SB3's copy
     config, model = load_run(run)
@@ -111,14 +113,14 @@ def test_config_json_cannot_make_sumo_write_files(tmp_path):
     run = _evil_run(tmp_path / "run", tmp_path / "marker")
     cfg = json.loads((run / "config.json").read_text())
     for bad in (["--tripinfo-output", str(victim)], [f"--fcd-output={victim}"], ["-a", "x.add.xml"], ["--log", "x"]):
-        cfg["env_kwargs"] = {"sumo_args": bad}
+        cfg["env"]["kwargs"] = {"sumo_args": bad}
         (run / "config.json").write_text(json.dumps(cfg))
         with pytest.raises(ValueError, match="write or read extra files"):
             load_run(run)
         assert cli_main(["evaluate", str(run), "--episodes", "1"]) == 2
     assert victim.read_text() == "precious"
-    cfg["env_kwargs"] = {"sumo_args": ["--time-to-teleport", "100"]}  # harmless options stay allowed
-    assert run_folder.unsafe_env_options(cfg["env_kwargs"]) == []
+    cfg["env"]["kwargs"] = {"sumo_args": ["--time-to-teleport", "100"]}  # harmless options stay allowed
+    assert run_folder.unsafe_env_options(cfg["env"]["kwargs"]) == []
     (run / "config.json").write_text("{}")
     with pytest.raises(ValueError, match="non-empty JSON object"):
         load_run(run)
@@ -165,7 +167,7 @@ def test_sigkill_mid_training_then_resume(tmp_path):
     assert [r["timesteps"] for r in rows] == list(range(256, 3072 + 1, 256))  # contiguous, no repeats
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
     # the same run uninterrupted: same steps and config; identical learning up to the checkpoint
-    ref = train(TrainConfig(method="ppo", timesteps=3072, seed=3, **{**TINY, "net_arch": [256, 256]}), tmp_path / "ref",
+    ref = train(run_config(method="ppo", timesteps=3072, seed=3, **{**TINY, "net_arch": [256, 256]}), tmp_path / "ref",
                 print_every_s=None, checkpoint_every=512)
     assert json.loads((ref / "config.json").read_text()) == json.loads((out / "config.json").read_text())
     assert json.loads((ref / "run.json").read_text())["timesteps"] == 3072
@@ -176,7 +178,7 @@ def test_sigkill_mid_training_then_resume(tmp_path):
 def test_resume_from_a_checkpoint_is_deterministic_and_keeps_its_state(tmp_path, monkeypatch):
     """An interrupt at step 768 leaves a checkpoint; two resumes of it give bit-identical models
     and metrics; the checkpoint's weights are the uninterrupted run's weights at that step."""
-    cfg = TrainConfig(method="rc+lc", horizon=2, timesteps=1536, seed=1, **TINY)
+    cfg = run_config(method="rc+lc", horizon=2, timesteps=1536, seed=1, **TINY)
     original = run_folder.CheckpointCallback._on_rollout_start
     weights_at = {}
 
@@ -219,7 +221,7 @@ def test_two_writers_into_one_folder(tmp_path):
         while time.time() < deadline and not (out / "metrics.json").exists():
             time.sleep(0.1)
         assert status(out) == "running"
-        cfg = TrainConfig(**json.loads((out / "config.json").read_text()))
+        cfg = RunConfig.from_dict(json.loads((out / "config.json").read_text()))
         t0 = time.monotonic()
         with pytest.raises(RunLockedError, match="running training|another training"):
             train(cfg, out, print_every_s=None)
@@ -236,7 +238,7 @@ def test_two_writers_into_one_folder(tmp_path):
 
 
 def test_second_writer_in_process_fails_at_once(tmp_path):
-    config = TrainConfig(method="ppo", **TINY).to_dict()
+    config = run_config(method="ppo", **TINY).to_dict()
     with RunFolder.open(tmp_path / "r", config):
         with pytest.raises(RunLockedError, match="another training"):
             RunFolder.open(tmp_path / "r", config)
@@ -288,7 +290,7 @@ def test_disk_full_while_saving_keeps_the_last_good_checkpoint(small_disk, monke
         return original(self, snapshot, final)
 
     monkeypatch.setattr(RunFolder, "save", save)
-    cfg = TrainConfig(method="ppo", timesteps=1536, **TINY)
+    cfg = run_config(method="ppo", timesteps=1536, **TINY)
     every = 10**6 if fill_before_save == 1 else 512
     with pytest.raises(CheckpointWriteError, match="No space left on device") as err:
         train(cfg, out, print_every_s=None, checkpoint_every=every)
@@ -316,7 +318,7 @@ def test_signal_during_set_up_and_second_ctrl_c_during_final_save(tmp_path, monk
 
     monkeypatch.setattr(training, "build_vec_env", sigterm_while_building)
     with pytest.raises(KeyboardInterrupt):
-        train(TrainConfig(method="ppo", timesteps=256, **TINY), tmp_path / "setup", print_every_s=None)
+        train(run_config(method="ppo", timesteps=256, **TINY), tmp_path / "setup", print_every_s=None)
     assert status(tmp_path / "setup") == "interrupted"
     assert not [p for p in (tmp_path / "setup").iterdir() if p.name.endswith(".tmp")]
     monkeypatch.undo()
@@ -328,14 +330,14 @@ def test_signal_during_set_up_and_second_ctrl_c_during_final_save(tmp_path, monk
         return original(model, path)
 
     monkeypatch.setattr(training, "save_model_atomic", ctrl_c_midway)
-    run = train(TrainConfig(method="ppo", timesteps=256, **TINY), tmp_path / "save", print_every_s=None)
+    run = train(run_config(method="ppo", timesteps=256, **TINY), tmp_path / "save", print_every_s=None)
     assert status(run) == "finished" and (run / "model.zip").stat().st_size > 0
     assert load_run(run)[1].num_timesteps == 256
     assert not [p for p in run.rglob("*") if p.name.endswith(".tmp")]
 
 
 def test_out_folder_rules(tmp_path):
-    cfg = TrainConfig(method="ppo", timesteps=256, **TINY)
+    cfg = run_config(method="ppo", timesteps=256, **TINY)
     user = tmp_path / "mine"
     user.mkdir()
     (user / "notes.txt").write_text("keep me")
@@ -345,16 +347,16 @@ def test_out_folder_rules(tmp_path):
     run = train(cfg, tmp_path / "run", print_every_s=None)
     with pytest.raises(FileExistsError, match="finished run"):
         train(cfg, run, print_every_s=None)
-    other = TrainConfig(method="ppo", timesteps=256, seed=7, **TINY)
+    other = run_config(method="ppo", timesteps=256, seed=7, **TINY)
     with pytest.raises(FileExistsError, match="another config"):
         train(other, run, print_every_s=None)
     train(other, run, print_every_s=None, overwrite=True)
-    assert json.loads((run / "config.json").read_text())["seed"] == 7
+    assert json.loads((run / "config.json").read_text())["algo"]["seed"] == 7
     train(cfg, user, print_every_s=None, overwrite=True)
     assert not (user / "notes.txt").exists() and status(user) == "finished"
     assert cli_main(["train", "--method", "ppo", "--timesteps", "256", "--out", ""]) == 2
     with pytest.raises(ValueError, match="kappa"):
-        train(TrainConfig(method="rc", kappa=float("nan"), **TINY), tmp_path / "nan", print_every_s=None)
+        train(run_config(method="rc", kappa=float("nan"), **TINY), tmp_path / "nan", print_every_s=None)
     assert not (tmp_path / "nan").exists()  # validated before anything was created
     (tmp_path / "file").write_text("x")
     with pytest.raises(FileExistsError, match="not a folder"):
@@ -377,8 +379,8 @@ def test_probe_datasets_are_keyed_by_content_not_folder_name(tmp_path):
     from forl_ma.probes.loading import load_target
     from forl_ma.probes.pipeline import dataset_for, target_key
 
-    a = train(TrainConfig(method="rc", horizon=2, timesteps=256, seed=0, **TINY), tmp_path / "a" / "run", print_every_s=None)
-    b = train(TrainConfig(method="rc", horizon=2, timesteps=256, seed=1, **TINY), tmp_path / "b" / "run", print_every_s=None)
+    a = train(run_config(method="rc", horizon=2, timesteps=256, seed=0, **TINY), tmp_path / "a" / "run", print_every_s=None)
+    b = train(run_config(method="rc", horizon=2, timesteps=256, seed=1, **TINY), tmp_path / "b" / "run", print_every_s=None)
     shutil.copytree(a, tmp_path / "copy")
     ta, tb, tc = (load_target(str(p)) for p in (a, b, tmp_path / "copy"))
     assert ta.label == tb.label == "run"

@@ -295,6 +295,9 @@ class RunConfig:
         """
         if not isinstance(data, Mapping):
             raise ConfigError(f"{source}: a run config must be a JSON object, got {type(data).__name__}")
+        if not data:
+            raise ConfigError(f"{source}: a run config must be a non-empty JSON object (an empty one would "
+                              "silently mean every default)")
         try:
             require_finite("config", data)
             data = dict(data)
