@@ -43,8 +43,9 @@ def _last_row_step(run: Path) -> int:
 
 
 def _start(argv: list[str]) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "forl_ma.cli", *argv], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    return subprocess.Popen(
+        [sys.executable, "-m", "forl_ma.cli", *argv], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
 
 
 def soak(out: Path, kills: int, timesteps: int, every: int, n_steps: int, seed: int) -> dict:
@@ -53,9 +54,23 @@ def soak(out: Path, kills: int, timesteps: int, every: int, n_steps: int, seed: 
     run = out / "run"
     if run.exists():
         shutil.rmtree(run)
-    train_argv = ["train", "--method", "ppo", "--timesteps", str(timesteps), "--seed", str(seed), "--n-envs", "1",
-                  "--checkpoint-every", str(every), "--algo-kwargs",
-                  json.dumps({"n_steps": n_steps, "batch_size": 64, "n_epochs": 4}), "--out", str(run)]
+    train_argv = [
+        "train",
+        "--method",
+        "ppo",
+        "--timesteps",
+        str(timesteps),
+        "--seed",
+        str(seed),
+        "--n-envs",
+        "1",
+        "--checkpoint-every",
+        str(every),
+        "--algo-kwargs",
+        json.dumps({"n_steps": n_steps, "batch_size": 64, "n_epochs": 4}),
+        "--out",
+        str(run),
+    ]
     rows, t_start = [], time.time()
     argv = train_argv
     for k in range(kills):
@@ -74,13 +89,22 @@ def soak(out: Path, kills: int, timesteps: int, every: int, n_steps: int, seed: 
         last_row = _last_row_step(run)
         ckpt = latest_checkpoint(run)
         ckpt_step = int(ckpt.name) if ckpt is not None else 0
-        rows.append({"kill": k + 1, "killed_after_step": last_row, "resumed_from": ckpt_step,
-                     "steps_lost": last_row - ckpt_step, "status_after_kill": status(run),
-                     "wall_s": round(time.time() - t0, 1)})
+        rows.append(
+            {
+                "kill": k + 1,
+                "killed_after_step": last_row,
+                "resumed_from": ckpt_step,
+                "steps_lost": last_row - ckpt_step,
+                "status_after_kill": status(run),
+                "wall_s": round(time.time() - t0, 1),
+            }
+        )
         r = rows[-1]
-        print(f"kill {r['kill']:>2}: last row {r['killed_after_step']:>6}  checkpoint {r['resumed_from']:>6}  "
-              f"lost {r['steps_lost']:>5} (+ rollout in progress ≤ {n_steps})  status {r['status_after_kill']}",
-              flush=True)
+        print(
+            f"kill {r['kill']:>2}: last row {r['killed_after_step']:>6}  checkpoint {r['resumed_from']:>6}  "
+            f"lost {r['steps_lost']:>5} (+ rollout in progress ≤ {n_steps})  status {r['status_after_kill']}",
+            flush=True,
+        )
         argv = ["train", "--resume", str(run)]
     final = subprocess.run([sys.executable, "-m", "forl_ma.cli", *argv], capture_output=True, text=True)
     metrics = json.loads((run / "metrics.json").read_text())
@@ -102,12 +126,26 @@ def soak(out: Path, kills: int, timesteps: int, every: int, n_steps: int, seed: 
         "starts": len(record.get("starts", [])),
         "wall_s": round(time.time() - t_start, 1),
     }
-    checks["complete"] = (checks["status"] == "finished" and checks["final_exit_code"] == 0
-                          and checks["model_num_timesteps"] == target == checks["run_json_timesteps"]
-                          and checks["metrics_contiguous"] and not checks["temporary_files"]
-                          and checks["max_steps_lost"] <= every and checks["all_dead_after_kill"])
-    return {"kills": rows, "checks": checks, "settings": {"timesteps": timesteps, "checkpoint_every": every,
-                                                          "n_steps": n_steps, "seed": seed, "kills": kills}}
+    checks["complete"] = (
+        checks["status"] == "finished"
+        and checks["final_exit_code"] == 0
+        and checks["model_num_timesteps"] == target == checks["run_json_timesteps"]
+        and checks["metrics_contiguous"]
+        and not checks["temporary_files"]
+        and checks["max_steps_lost"] <= every
+        and checks["all_dead_after_kill"]
+    )
+    return {
+        "kills": rows,
+        "checks": checks,
+        "settings": {
+            "timesteps": timesteps,
+            "checkpoint_every": every,
+            "n_steps": n_steps,
+            "seed": seed,
+            "kills": kills,
+        },
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -127,10 +165,12 @@ def main(argv: list[str] | None = None) -> int:
     result["uptime"] = os.popen("uptime").read().strip()
     write_json_atomic(out / "faults.json", result)
     c = result["checks"]
-    print(f"\nfinal: status {c['status']}, steps {c['model_num_timesteps']}/{c['target_timesteps']}, "
-          f"{c['metrics_rows']} metrics rows (contiguous: {c['metrics_contiguous']}), temporary files: "
-          f"{len(c['temporary_files'])}, max steps lost per kill {c['max_steps_lost']} (interval {a.checkpoint_every}), "
-          f"{c['starts']} starts, {c['wall_s']} s  -> {'COMPLETE' if c['complete'] else 'INCOMPLETE'}")
+    print(
+        f"\nfinal: status {c['status']}, steps {c['model_num_timesteps']}/{c['target_timesteps']}, "
+        f"{c['metrics_rows']} metrics rows (contiguous: {c['metrics_contiguous']}), temporary files: "
+        f"{len(c['temporary_files'])}, max steps lost per kill {c['max_steps_lost']} (interval {a.checkpoint_every}), "
+        f"{c['starts']} starts, {c['wall_s']} s  -> {'COMPLETE' if c['complete'] else 'INCOMPLETE'}"
+    )
     print(f"uptime: {result['uptime']}\nwritten to {out / 'faults.json'}")
     return 0 if c["complete"] else 1
 

@@ -29,7 +29,8 @@ Columns: mean waiting time per vehicle [s], total CO2 [kg] (SUMO's emissions dev
 IF(L) [%] (share of decisions whose L announced actions were all executed), stops per
 vehicle, mean travel time [s] (GLOSA trades waiting for slower driving), each the mean
 (± std) over training seeds × evaluation episodes (rows without training: evaluation episodes
-only). GLOSA: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s, no latency (``--glosa`` JSON overrides).
+only). GLOSA: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s, no latency
+(``--glosa`` JSON overrides).
 
 Training uses the team's trainer (``RunConfig`` / ``train``; 2 worker processes, one SUMO
 each); episodes are shortened to ``--episode-seconds`` (default 1200 s of the paper's demand
@@ -65,16 +66,40 @@ from pathlib import Path
 
 import numpy as np
 
-from forl_ma.experiments.glosa_table import (GLOSA_DEFAULTS, HORIZON, LABELS, TRAIN_ALGO_KWARGS, evaluate_row,
-                                     format_table, plot_rows, row_spec, summarise)
 from forl_ma.envs.spec import EnvSpec
+from forl_ma.experiments.glosa_table import (
+    GLOSA_DEFAULTS,
+    HORIZON,
+    LABELS,
+    TRAIN_ALGO_KWARGS,
+    evaluate_row,
+    format_table,
+    plot_rows,
+    row_spec,
+    summarise,
+)
 from forl_ma.forl.spec import ForecastSpec, LossConditioningSpec
 from forl_ma.runs.config import AlgoSpec, RunConfig
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
-ROWS = ("ppo", "ppo_glosa", "ppo_glosa_ft", "forl5", "forl5_glosa", "forl5_glosa_ft", "forl2_glosa_ft",
-        "forl10_glosa_ft", "forl10_glosa_ft_conf", "fixed", "fixed_glosa", "fixed_sumo_glosa", "plan1_glosa", "plan2_glosa", "plan5_glosa",
-        "plan10_glosa")
+ROWS = (
+    "ppo",
+    "ppo_glosa",
+    "ppo_glosa_ft",
+    "forl5",
+    "forl5_glosa",
+    "forl5_glosa_ft",
+    "forl2_glosa_ft",
+    "forl10_glosa_ft",
+    "forl10_glosa_ft_conf",
+    "fixed",
+    "fixed_glosa",
+    "fixed_sumo_glosa",
+    "plan1_glosa",
+    "plan2_glosa",
+    "plan5_glosa",
+    "plan10_glosa",
+)
 
 
 # ---------------------------------------------------------------- training
@@ -89,10 +114,13 @@ def algo_kwargs(a) -> dict:
 def base_config(name: str, seed: int, a) -> RunConfig:
     forl = name != "ppo"
     return RunConfig.for_method(
-        "rc+lc" if forl else "ppo", EnvSpec("intersection_v0", kwargs=train_kwargs(a)),
+        "rc+lc" if forl else "ppo",
+        EnvSpec("intersection_v0", kwargs=train_kwargs(a)),
         forecast=ForecastSpec(horizon=HORIZON[name], kappa=a.kappa, beta=a.beta) if forl else None,
-        loss=LossConditioningSpec(lam=a.lam) if forl else None, timesteps=a.timesteps,
-        algo=AlgoSpec(seed=seed, n_envs=a.n_envs, subprocess=True, kwargs=algo_kwargs(a)))
+        loss=LossConditioningSpec(lam=a.lam) if forl else None,
+        timesteps=a.timesteps,
+        algo=AlgoSpec(seed=seed, n_envs=a.n_envs, subprocess=True, kwargs=algo_kwargs(a)),
+    )
 
 
 def get_base(name: str, seed: int, a, log):
@@ -116,8 +144,14 @@ def get_finetuned(name: str, seed: int, a, glosa: dict, log):
         return load_run(ft_dir)
     get_base(name, seed, a, log)
     t0 = time.time()
-    finetune(Path(a.out) / "runs" / f"{name}_s{seed}", ft_dir, a.ft_timesteps, glosa=glosa,
-             progress_bar=False, print_every_s=60.0)
+    finetune(
+        Path(a.out) / "runs" / f"{name}_s{seed}",
+        ft_dir,
+        a.ft_timesteps,
+        glosa=glosa,
+        progress_bar=False,
+        print_every_s=60.0,
+    )
     log(f"fine-tuned {name} seed {seed} under GLOSA in {time.time() - t0:.0f} s")
     return load_run(ft_dir)
 
@@ -136,12 +170,16 @@ def checks(table: list[dict]) -> dict:
         out["fixed_glosa_vs_sumo_waiting_rel"] = (g - s) / s if s else float("nan")
         out["fixed_glosa_within_10pct_of_sumo_or_better"] = g <= 1.1 * s
     if {"forl5_glosa_ft", "ppo"} <= set(by):
-        out["forl5_glosa_ft_beats_ppo_waiting"] = by["forl5_glosa_ft"]["mean_waiting_time_s"] < by["ppo"]["mean_waiting_time_s"]
+        out["forl5_glosa_ft_beats_ppo_waiting"] = (
+            by["forl5_glosa_ft"]["mean_waiting_time_s"] < by["ppo"]["mean_waiting_time_s"]
+        )
     if {"ppo", "ppo_glosa"} <= set(by):
         out["ppo_glosa_minus_ppo_waiting_s"] = by["ppo_glosa"]["mean_waiting_time_s"] - by["ppo"]["mean_waiting_time_s"]
     for other in ("forl2_glosa_ft", "forl10_glosa_ft", "forl10_glosa_ft_conf"):
         if {other, "forl5_glosa_ft"} <= set(by):
-            out[f"{other}_minus_forl5_ft_waiting_s"] = by[other]["mean_waiting_time_s"] - by["forl5_glosa_ft"]["mean_waiting_time_s"]
+            out[f"{other}_minus_forl5_ft_waiting_s"] = (
+                by[other]["mean_waiting_time_s"] - by["forl5_glosa_ft"]["mean_waiting_time_s"]
+            )
     return out
 
 
@@ -204,17 +242,35 @@ def main(argv: list[str] | None = None) -> int:
             model = None
             if base is not None and not base.startswith("plan"):
                 _, model = get_finetuned(base, seed, a, glosa, log) if ft else get_base(base, seed, a, log)
-            plot = seed == seeds[0] and row in ("forl5", "forl5_glosa", "forl5_glosa_ft", "fixed", "fixed_glosa",
-                                                "fixed_sumo_glosa")
+            plot = seed == seeds[0] and row in (
+                "forl5",
+                "forl5_glosa",
+                "forl5_glosa_ft",
+                "fixed",
+                "fixed_glosa",
+                "fixed_sumo_glosa",
+            )
             t0 = time.time()
-            eps, rec = evaluate_row(row, model, glosa, episodes=a.eval_episodes, eval_seed=a.eval_seed,
-                                    episode_seconds=a.episode_seconds, kappa=a.kappa, beta=a.beta, tau=a.tau,
-                                    train_seed=seed, record=plot)
+            eps, rec = evaluate_row(
+                row,
+                model,
+                glosa,
+                episodes=a.eval_episodes,
+                eval_seed=a.eval_seed,
+                episode_seconds=a.episode_seconds,
+                kappa=a.kappa,
+                beta=a.beta,
+                tau=a.tau,
+                train_seed=seed,
+                record=plot,
+            )
             episodes.extend(eps)
             if rec is not None:
                 recorders["forl5" if row.startswith("forl5") else "fixed"][LABELS[row]] = rec
-            log(f"evaluated {row} seed {seed}: {len(eps)} episodes in {time.time() - t0:.0f} s, "
-                f"waiting {np.mean([e['mean_waiting_time_s'] for e in eps]):.1f} s")
+            log(
+                f"evaluated {row} seed {seed}: {len(eps)} episodes in {time.time() - t0:.0f} s, "
+                f"waiting {np.mean([e['mean_waiting_time_s'] for e in eps]):.1f} s"
+            )
     table = summarise(episodes, rows)
     print()
     text = format_table(table)
@@ -227,15 +283,36 @@ def main(argv: list[str] | None = None) -> int:
             plots.append(plot_rows(recs, str(out / f"time_space_{key}.png"), window))
     write_csv_atomic(out / "episodes.csv", episodes)
     write_csv_atomic(out / "table.csv", table)
-    write_json_atomic(out / "results.json", {
-        "table": table, "checks": result_checks, "table_text": text, "episodes": episodes,
-        "budgets": {"timesteps": a.timesteps, "ft_timesteps": a.ft_timesteps, "seeds": seeds,
-                    "eval_episodes": a.eval_episodes, "eval_seed": a.eval_seed, "episode_seconds": a.episode_seconds,
-                    "n_envs": a.n_envs, "n_steps": a.n_steps, "kappa": a.kappa, "lam": a.lam, "beta": a.beta},
-        "glosa": glosa, "plots": plots, "wall_s": round(time.time() - t_start, 1), "log": log_lines,
-        "argv": sys.argv, "cpu_count": os.cpu_count(), "load_avg_at_end": os.getloadavg(),
-        "smoke": a.smoke,
-    })
+    write_json_atomic(
+        out / "results.json",
+        {
+            "table": table,
+            "checks": result_checks,
+            "table_text": text,
+            "episodes": episodes,
+            "budgets": {
+                "timesteps": a.timesteps,
+                "ft_timesteps": a.ft_timesteps,
+                "seeds": seeds,
+                "eval_episodes": a.eval_episodes,
+                "eval_seed": a.eval_seed,
+                "episode_seconds": a.episode_seconds,
+                "n_envs": a.n_envs,
+                "n_steps": a.n_steps,
+                "kappa": a.kappa,
+                "lam": a.lam,
+                "beta": a.beta,
+            },
+            "glosa": glosa,
+            "plots": plots,
+            "wall_s": round(time.time() - t_start, 1),
+            "log": log_lines,
+            "argv": sys.argv,
+            "cpu_count": os.cpu_count(),
+            "load_avg_at_end": os.getloadavg(),
+            "smoke": a.smoke,
+        },
+    )
     log(f"wrote {out}/table.csv, episodes.csv, results.json, {', '.join(Path(x).name for x in plots)}")
     return 0
 

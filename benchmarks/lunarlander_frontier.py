@@ -34,9 +34,9 @@ import sys
 import time
 from pathlib import Path
 
-from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.envs.spec import EnvSpec
 from forl_ma.runs.config import AlgoSpec, RunConfig
+from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.runs.training import finetune, load_run, train
 from forl_ma.utils import write_csv_atomic, write_figure_atomic, write_json_atomic
 
@@ -74,7 +74,9 @@ EXTENSIONS = [
 
 
 def _finished(run_dir: Path) -> bool:
-    return (run_dir / "model.zip").exists() and json.loads((run_dir / "run.json").read_text()).get("status") == "completed"
+    return (run_dir / "model.zip").exists() and json.loads((run_dir / "run.json").read_text()).get(
+        "status"
+    ) == "completed"
 
 
 def run_one(args: tuple) -> dict:
@@ -85,16 +87,23 @@ def run_one(args: tuple) -> dict:
         if not _finished(run_dir):
             if (run_dir / "model.zip").exists():
                 (run_dir / "model.zip").unlink()
-            print(f"[{name}] continuing {base} for {timesteps:,} steps with {overrides or 'the same settings'}", flush=True)
+            print(
+                f"[{name}] continuing {base} for {timesteps:,} steps with {overrides or 'the same settings'}",
+                flush=True,
+            )
             finetune(Path(out) / base, run_dir, timesteps, overrides=overrides, progress_bar=False, print_every_s=60)
     elif not _finished(run_dir):
         if (run_dir / "model.zip").exists():
             (run_dir / "model.zip").unlink()
         forl = method != "ppo"
-        cfg = RunConfig.for_method(method, EnvSpec("lunarlander_v0"),
-                                   forecast=dict(horizon=5, kappa=kappa, beta=1.0) if forl else None,
-                                   loss=dict(lam=lam, **extra) if forl else None, timesteps=timesteps,
-                                   algo=AlgoSpec(seed=seed))
+        cfg = RunConfig.for_method(
+            method,
+            EnvSpec("lunarlander_v0"),
+            forecast=dict(horizon=5, kappa=kappa, beta=1.0) if forl else None,
+            loss=dict(lam=lam, **extra) if forl else None,
+            timesteps=timesteps,
+            algo=AlgoSpec(seed=seed),
+        )
         print(f"[{name}] training {timesteps:,} steps", flush=True)
         train(cfg, run_dir, progress_bar=False, print_every_s=60)
     config, model = load_run(run_dir)
@@ -102,10 +111,21 @@ def run_one(args: tuple) -> dict:
     result = evaluate_policy(model, config.env, episodes=episodes, deterministic=True, seed=10_000 + seed)
     run_info = json.loads((run_dir / "run.json").read_text())
     row = {
-        "name": name, "method": method, "kappa": config.kappa, "lam": config.lam, "entropy_heads": config.entropy_heads, "horizon": config.horizon if config.forl else None,
-        "timesteps": run_info.get("timesteps"), "init_from": config.init_from, "train_steps_per_s": run_info.get("steps_per_s"), "seed": seed,
-        "episodes": episodes, "r_env": result["r_env_mean"], "r_env_std": result["r_env_std"],
-        "IF_2": result.get("IF", {}).get(2), "IF_5": result.get("IF", {}).get(5),
+        "name": name,
+        "method": method,
+        "kappa": config.kappa,
+        "lam": config.lam,
+        "entropy_heads": config.entropy_heads,
+        "horizon": config.horizon if config.forl else None,
+        "timesteps": run_info.get("timesteps"),
+        "init_from": config.init_from,
+        "train_steps_per_s": run_info.get("steps_per_s"),
+        "seed": seed,
+        "episodes": episodes,
+        "r_env": result["r_env_mean"],
+        "r_env_std": result["r_env_std"],
+        "IF_2": result.get("IF", {}).get(2),
+        "IF_5": result.get("IF", {}).get(5),
     }
     write_json_atomic(run_dir / "eval.json", result)
     print(f"[{name}] r_env {row['r_env']:.1f}  IF(5) {row['IF_5']}", flush=True)
@@ -120,14 +140,24 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--out", default="results/lunarlander_frontier")
     p.add_argument("--only", nargs="*", help="names of settings to run (default all)")
-    p.add_argument("--extend", type=int, default=0, metavar="STEPS",
-                   help="also continue the EXTENSIONS' first-stage runs for STEPS more steps each")
+    p.add_argument(
+        "--extend",
+        type=int,
+        default=0,
+        metavar="STEPS",
+        help="also continue the EXTENSIONS' first-stage runs for STEPS more steps each",
+    )
     a = p.parse_args(argv)
     settings = [s for s in SETTINGS if not a.only or s[0] in a.only]
-    jobs = [(n, m, k, l, (extra or [{}])[0], a.timesteps, a.seed, a.out, a.episodes) for n, m, k, l, *extra in settings]
+    jobs = [
+        (n, m, k, lam, (extra or [{}])[0], a.timesteps, a.seed, a.out, a.episodes) for n, m, k, lam, *extra in settings
+    ]
     if a.extend:
-        jobs += [(n, ("extend", base, ov), None, None, {}, a.extend, a.seed, a.out, a.episodes)
-                 for n, base, ov in EXTENSIONS if not a.only or n in a.only]
+        jobs += [
+            (n, ("extend", base, ov), None, None, {}, a.extend, a.seed, a.out, a.episodes)
+            for n, base, ov in EXTENSIONS
+            if not a.only or n in a.only
+        ]
     t0 = time.time()
     with mp.get_context("forkserver").Pool(a.jobs) as pool:
         rows = pool.map(run_one, jobs, chunksize=1)
@@ -158,8 +188,19 @@ def print_table(rows: list[dict]) -> None:
     print(fmt.format("run", "steps", "kappa", "lam", "r_env", "±std", "IF(2)%", "IF(5)%", "%PPO"))
     for r in rows:
         pct = lambda v: "-" if v is None else f"{100 * v:.1f}"
-        print(fmt.format(r["name"], f"{r['timesteps']:,}", r["kappa"], r["lam"], f"{r['r_env']:.1f}", f"{r['r_env_std']:.1f}",
-                         pct(r["IF_2"]), pct(r["IF_5"]), pct(r["r_env_share_of_ppo"])))
+        print(
+            fmt.format(
+                r["name"],
+                f"{r['timesteps']:,}",
+                r["kappa"],
+                r["lam"],
+                f"{r['r_env']:.1f}",
+                f"{r['r_env_std']:.1f}",
+                pct(r["IF_2"]),
+                pct(r["IF_5"]),
+                pct(r["r_env_share_of_ppo"]),
+            )
+        )
 
 
 def plot(rows: list[dict], path: Path) -> None:

@@ -30,10 +30,14 @@ from forl_ma.utils import write_json_atomic
 
 def time_one(method: str, steps: int, seed: int) -> float:
     forl = method != "ppo"
-    cfg = RunConfig.for_method(method, EnvSpec("lunarlander_v0"),
-                               forecast=dict(horizon=5, kappa=0.05 if "rc" in method else 0.0) if forl else None,
-                               loss=dict(lam=0.5 if "lc" in method else 0.0) if forl else None,
-                               timesteps=steps, algo=AlgoSpec(seed=seed)).resolved()
+    cfg = RunConfig.for_method(
+        method,
+        EnvSpec("lunarlander_v0"),
+        forecast=dict(horizon=5, kappa=0.05 if "rc" in method else 0.0) if forl else None,
+        loss=dict(lam=0.5 if "lc" in method else 0.0) if forl else None,
+        timesteps=steps,
+        algo=AlgoSpec(seed=seed),
+    ).resolved()
     venv = build_vec_env(cfg)
     model = build_model(cfg, venv)
     t0 = time.perf_counter()
@@ -59,11 +63,22 @@ def main(argv: list[str] | None = None) -> int:
     ppo, forl = statistics.median(rates["ppo"]), statistics.median(rates["rc+lc"])
     ratio = forl / ppo
     print(f"\nmedian steps/s   PPO {ppo:.0f}   FoRL-PPO (RC+LC, L=5) {forl:.0f}   ratio {ratio:.3f}")
-    write_json_atomic(a.out, {
-        "rates": rates, "median_ppo": ppo, "median_forl": forl, "ratio": ratio, "steps_per_round": a.steps,
-        "rounds": a.rounds, "cpu_count": os.cpu_count(), "load_avg_at_end": os.getloadavg(),
-        "python": platform.python_version(), "torch": th.__version__, "argv": sys.argv,
-    })
+    write_json_atomic(
+        a.out,
+        {
+            "rates": rates,
+            "median_ppo": ppo,
+            "median_forl": forl,
+            "ratio": ratio,
+            "steps_per_round": a.steps,
+            "rounds": a.rounds,
+            "cpu_count": os.cpu_count(),
+            "load_avg_at_end": os.getloadavg(),
+            "python": platform.python_version(),
+            "torch": th.__version__,
+            "argv": sys.argv,
+        },
+    )
     return 0
 
 

@@ -107,8 +107,12 @@ def train_missing(runs: dict[str, Path], steps: int, root: Path) -> dict[str, Pa
         if not _finished(run):
             print(f"training {name} for {steps:,} steps into {run}", flush=True)
             forecast = dict(horizon=5, kappa=0.1) if method != "ppo" else None
-            train(RunConfig.for_method(method, EnvSpec("lunarlander_v0"), forecast=forecast, timesteps=steps),
-                  run, progress_bar=False, print_every_s=60)
+            train(
+                RunConfig.for_method(method, EnvSpec("lunarlander_v0"), forecast=forecast, timesteps=steps),
+                run,
+                progress_bar=False,
+                print_every_s=60,
+            )
         runs[name] = run
     return runs
 
@@ -116,8 +120,13 @@ def train_missing(runs: dict[str, Path], steps: int, root: Path) -> dict[str, Pa
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--suite", choices=("lunarlander", "tsc", "all"), default="lunarlander")
-    p.add_argument("--runs", nargs="*", default=None, metavar="LABEL=PATH",
-                   help="run folders or model zips (default: discovered under results/lunarlander_frontier)")
+    p.add_argument(
+        "--runs",
+        nargs="*",
+        default=None,
+        metavar="LABEL=PATH",
+        help="run folders or model zips (default: discovered under results/lunarlander_frontier)",
+    )
     p.add_argument("--env", default="lunarlander_v0", help="env of model zips given in --runs")
     p.add_argument("--horizons", type=int, nargs="+", default=[2, 5, 10])
     p.add_argument("--train", type=int, default=20_000)
@@ -127,9 +136,16 @@ def main(argv=None) -> int:
     p.add_argument("--patience", type=int, default=2)
     p.add_argument("--max-train-seconds", type=float, default=None)
     p.add_argument("--tsc-train", type=int, default=None, help="TSC dataset sizes (default: --train/--val/--test)")
-    p.add_argument("--state-visitation", action="store_true", help="Table 2 test: SAP_IS(PPO) on states matched to FoRL")
-    p.add_argument("--train-missing", type=int, default=0, metavar="STEPS",
-                   help="train missing PPO/FoRL RC L=5 runs for STEPS steps (off by default)")
+    p.add_argument(
+        "--state-visitation", action="store_true", help="Table 2 test: SAP_IS(PPO) on states matched to FoRL"
+    )
+    p.add_argument(
+        "--train-missing",
+        type=int,
+        default=0,
+        metavar="STEPS",
+        help="train missing PPO/FoRL RC L=5 runs for STEPS steps (off by default)",
+    )
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="results/probes")
@@ -138,14 +154,22 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
     out = Path(args.out)
-    cfg = ProbeConfig(horizons=tuple(args.horizons),
-                      model=TransformerConfig(max_epochs=args.epochs, patience=args.patience,
-                                              max_seconds=args.max_train_seconds, seed=args.seed),
-                      progress=not args.no_progress)
+    cfg = ProbeConfig(
+        horizons=tuple(args.horizons),
+        model=TransformerConfig(
+            max_epochs=args.epochs, patience=args.patience, max_seconds=args.max_train_seconds, seed=args.seed
+        ),
+        progress=not args.no_progress,
+    )
     sizes = (args.train, args.val, args.test)
     rows, extra, t0 = [], {}, time.perf_counter()
-    budget = {"train/val/test transitions": sizes, "max_epochs": args.epochs, "patience": args.patience,
-              "max_train_seconds": args.max_train_seconds, "horizons": args.horizons}
+    budget = {
+        "train/val/test transitions": sizes,
+        "max_epochs": args.epochs,
+        "patience": args.patience,
+        "max_train_seconds": args.max_train_seconds,
+        "horizons": args.horizons,
+    }
 
     def run(label, target_spec, env=None, n=sizes):
         target = load_target(target_spec, env_name=env, label=label)
@@ -154,8 +178,11 @@ def main(argv=None) -> int:
         rep, ds = probe_target(target, cfg, *n, seed=args.seed, dataset_dir=ds_dir)
         for r in rep["rows"]:
             r["target"] = str(target_spec)
-            r["train_info"] = {k: target.info.get("run", {}).get(k) for k in ("timesteps", "steps_per_s", "status")} \
-                if target.info.get("kind") == "run" else None
+            r["train_info"] = (
+                {k: target.info.get("run", {}).get(k) for k in ("timesteps", "steps_per_s", "status")}
+                if target.info.get("kind") == "run"
+                else None
+            )
             r["probe_seconds"] = time.perf_counter() - t1
         rows.extend(rep["rows"])
         print(format_table(rep["rows"]), flush=True)
@@ -175,8 +202,11 @@ def main(argv=None) -> int:
             if args.train_missing:
                 runs = train_missing(runs, args.train_missing, out / "runs")
             if not runs:
-                print(f"no finished runs under {FRONTIER} (run benchmarks/lunarlander_frontier.py, pass --runs, "
-                      "or --train-missing STEPS)", file=sys.stderr)
+                print(
+                    f"no finished runs under {FRONTIER} (run benchmarks/lunarlander_frontier.py, pass --runs, "
+                    "or --train-missing STEPS)",
+                    file=sys.stderr,
+                )
                 return 2
         budget["runs"] = {k: str(v) for k, v in runs.items()}
         for label, path in runs.items():
@@ -184,13 +214,24 @@ def main(argv=None) -> int:
         by = {r["label"]: r for r in rows}
         if "ppo" in by and "forl" in by and 5 in args.horizons:
             a, b = by["ppo"]["SAP"].get(5), by["forl"]["SAP"].get(5)
-            extra["claim_SAP5_forl_gt_ppo"] = {"ppo": a, "forl": b, "holds": bool(a is not None and b is not None and b > a)}
+            extra["claim_SAP5_forl_gt_ppo"] = {
+                "ppo": a,
+                "forl": b,
+                "holds": bool(a is not None and b is not None and b > a),
+            }
         if args.state_visitation and "ppo" in datasets and "forl" in datasets:
             da, db = datasets["ppo"], datasets["forl"]
             agent = da.agents[0]
             extra["state_visitation"] = state_visitation_test(
-                da.get("train", agent), da.get("val", agent), da.get("test", agent), db.get("test", agent),
-                da.action_specs[agent], cfg.horizons, use_hidden=True, cfg=cfg.model)
+                da.get("train", agent),
+                da.get("val", agent),
+                da.get("test", agent),
+                db.get("test", agent),
+                da.action_specs[agent],
+                cfg.horizons,
+                use_hidden=True,
+                cfg=cfg.model,
+            )
     if args.suite in ("tsc", "all"):
         n = sizes if args.tsc_train is None else (args.tsc_train, args.val, args.test)
         for kind in ("fixed_time", "max_pressure"):
@@ -198,8 +239,10 @@ def main(argv=None) -> int:
     seconds = time.perf_counter() - t0
     report = {"rows": rows, "meta": {"budget": budget, "seconds": seconds, "config": None}, **extra}
     print("\n=== forecastability probes (reduced budget) ===")
-    print(f"dataset sizes train/val/test = {sizes}; Transformer max {args.epochs} epochs, patience {args.patience}; "
-          f"{seconds / 60:.1f} min")
+    print(
+        f"dataset sizes train/val/test = {sizes}; Transformer max {args.epochs} epochs, patience {args.patience}; "
+        f"{seconds / 60:.1f} min"
+    )
     print(format_table(rows))
     for r in rows:
         vl = r.get("variable_length")
@@ -207,18 +250,25 @@ def main(argv=None) -> int:
             print(f"variable-length forecast (Fig. 4b) of {r['label']}: accuracy % / kept % per h")
             for tau in vl["thresholds"]:
                 acc = vl["accuracy"][tau]
-                cells = "  ".join(
-                    f"h={h}: {'  -  ' if acc[h] != acc[h] else f'{100 * acc[h]:5.1f}'}/{100 * vl['retention'][tau][h]:5.1f}"
-                    for h in vl["horizons"])
+
+                def cell(h, acc=acc, tau=tau, vl=vl):
+                    shown = "  -  " if acc[h] != acc[h] else f"{100 * acc[h]:5.1f}"
+                    return f"h={h}: {shown}/{100 * vl['retention'][tau][h]:5.1f}"
+
+                cells = "  ".join(cell(h) for h in vl["horizons"])
                 print(f"  tau={tau:<5} {cells}")
     if "claim_SAP5_forl_gt_ppo" in extra:
         c = extra["claim_SAP5_forl_gt_ppo"]
-        print(f"claim SAP(5) FoRL > PPO: FoRL {100 * c['forl']:.1f}% vs PPO {100 * c['ppo']:.1f}% -> "
-              f"{'holds' if c['holds'] else 'does NOT hold'} (paper at 5M steps: 85% vs 49%)")
+        print(
+            f"claim SAP(5) FoRL > PPO: FoRL {100 * c['forl']:.1f}% vs PPO {100 * c['ppo']:.1f}% -> "
+            f"{'holds' if c['holds'] else 'does NOT hold'} (paper at 5M steps: 85% vs 49%)"
+        )
     if "state_visitation" in extra:
         s = extra["state_visitation"]
-        print("state visitation (SAP_IS on PPO, full vs matched to FoRL states): " +
-              "  ".join(f"h={h} {100 * s['full'][h]:.1f}/{100 * s['matched'][h]:.1f}%" for h in cfg.horizons))
+        print(
+            "state visitation (SAP_IS on PPO, full vs matched to FoRL states): "
+            + "  ".join(f"h={h} {100 * s['full'][h]:.1f}/{100 * s['matched'][h]:.1f}%" for h in cfg.horizons)
+        )
     js, cs = write_report(report, out / "probes.json")
     print(f"wrote {js} and {cs}")
     return 0

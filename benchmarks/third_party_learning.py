@@ -34,7 +34,6 @@ from pathlib import Path
 
 import numpy as np
 import torch as th
-
 from stable_baselines3 import PPO
 
 from forl_ma.agents.forl_ppo import FoRLPPO
@@ -109,10 +108,21 @@ def main(argv: list[str] | None = None) -> int:
     r_scale = random_reward_scale(raw, steps=2000, seed=0)
     kappa = a.kappa if a.kappa is not None else suggest_kappa(r_scale, a.horizon, share=a.kappa_share)
     random_eval = evaluate_policy(random_controllers, raw, episodes=a.eval_episodes, seed=10_000)
-    print(f"{a.env}: random policy r_env {random_eval['r_env_mean']:.2f}; mean |r_env| per agent-step "
-          f"{r_scale:.3f} -> kappa {kappa:.4f} (share {a.kappa_share}, L={a.horizon})", flush=True)
-    algo = dict(n_steps=256, batch_size=256, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.01,
-                learning_rate=3e-4, policy_kwargs=dict(net_arch=[64, 64]))
+    print(
+        f"{a.env}: random policy r_env {random_eval['r_env_mean']:.2f}; mean |r_env| per agent-step "
+        f"{r_scale:.3f} -> kappa {kappa:.4f} (share {a.kappa_share}, L={a.horizon})",
+        flush=True,
+    )
+    algo = dict(
+        n_steps=256,
+        batch_size=256,
+        n_epochs=10,
+        gamma=0.99,
+        gae_lambda=0.95,
+        ent_coef=0.01,
+        learning_rate=3e-4,
+        policy_kwargs=dict(net_arch=[64, 64]),
+    )
     rows = []
     for seed in a.seeds:
         for method in ("ppo", "rc+lc"):
@@ -124,42 +134,71 @@ def main(argv: list[str] | None = None) -> int:
                 model = FoRLPPO("MlpPolicy", venv, horizon=a.horizon, lam=a.lam, seed=seed, **algo)
             else:
                 model = PPO("MlpPolicy", venv, seed=seed, **algo)
-            callback = ForecastMetricsCallback(out / "runs" / f"{method}_s{seed}", print_every_s=60.0,
-                                               total_timesteps=a.timesteps)
+            callback = ForecastMetricsCallback(
+                out / "runs" / f"{method}_s{seed}", print_every_s=60.0, total_timesteps=a.timesteps
+            )
             t0 = time.time()
             model.learn(a.timesteps, callback=callback)
             wall = time.time() - t0
             venv.close()
             ev = evaluate_policy(model, factory, episodes=a.eval_episodes, seed=10_000)
             env = factory()
-            ds = record_dataset(env, {ag: model for ag in env.possible_agents}, *a.probe_steps, seed=20_000,
-                                progress=False)
+            ds = record_dataset(
+                env, {ag: model for ag in env.possible_agents}, *a.probe_steps, seed=20_000, progress=False
+            )
             env.close()
-            report = probe_dataset(ds, None, ProbeConfig(
-                horizons=(2, a.horizon), sap_is=False, wmu=False, q=False,
-                model=TransformerConfig(max_epochs=a.sap_epochs, seed=seed)))
+            report = probe_dataset(
+                ds,
+                None,
+                ProbeConfig(
+                    horizons=(2, a.horizon),
+                    sap_is=False,
+                    wmu=False,
+                    q=False,
+                    model=TransformerConfig(max_epochs=a.sap_epochs, seed=seed),
+                ),
+            )
             sap = {h: float(np.mean([r["SAP"][h] for r in report["rows"]])) for h in (2, a.horizon)}
             tests = [ds.get("test", ag) for ag in ds.agents]
             obs = np.concatenate([t.policy_obs if t.policy_obs is not None else t.obs for t in tests])[:2000]
             row = {
-                "method": method, "seed": seed, "kappa": kappa if forl else 0.0,
-                "r_env": ev["r_env_mean"], "r_env_std_episodes": ev["r_env_std"],
-                "IF_2": ev.get("IF", {}).get(2), f"IF_{a.horizon}": ev.get("IF", {}).get(a.horizon),
-                "SAP_2": sap[2], f"SAP_{a.horizon}": sap[a.horizon],
+                "method": method,
+                "seed": seed,
+                "kappa": kappa if forl else 0.0,
+                "r_env": ev["r_env_mean"],
+                "r_env_std_episodes": ev["r_env_std"],
+                "IF_2": ev.get("IF", {}).get(2),
+                f"IF_{a.horizon}": ev.get("IF", {}).get(a.horizon),
+                "SAP_2": sap[2],
+                f"SAP_{a.horizon}": sap[a.horizon],
                 "entropy_executed": executed_entropy(model, obs),
-                "steps_per_s": round(model.num_timesteps / wall, 1), "train_wall_s": round(wall, 1),
+                "steps_per_s": round(model.num_timesteps / wall, 1),
+                "train_wall_s": round(wall, 1),
             }
             rows.append(row)
             write_json_atomic(out / "rows.json", rows)
             print(json.dumps(row), flush=True)
     write_csv_atomic(out / "table.csv", rows)
     summary = summarise(rows, a.horizon, random_eval["r_env_mean"])
-    write_json_atomic(out / "summary.json", {
-        "env": a.env, "env_kwargs": a.env_kwargs, "timesteps": a.timesteps, "seeds": a.seeds, "kappa": kappa,
-        "kappa_share": a.kappa_share, "random_r_env": random_eval["r_env_mean"], "reward_scale": r_scale,
-        "lam": a.lam, "summary": summary, "argv": sys.argv, "load_avg_at_end": os.getloadavg(),
-        "python": platform.python_version(), "torch": th.__version__,
-    })
+    write_json_atomic(
+        out / "summary.json",
+        {
+            "env": a.env,
+            "env_kwargs": a.env_kwargs,
+            "timesteps": a.timesteps,
+            "seeds": a.seeds,
+            "kappa": kappa,
+            "kappa_share": a.kappa_share,
+            "random_r_env": random_eval["r_env_mean"],
+            "reward_scale": r_scale,
+            "lam": a.lam,
+            "summary": summary,
+            "argv": sys.argv,
+            "load_avg_at_end": os.getloadavg(),
+            "python": platform.python_version(),
+            "torch": th.__version__,
+        },
+    )
     print(format_summary(summary, a.horizon))
     return 0
 
@@ -170,8 +209,11 @@ def summarise(rows: list[dict], L: int, random_r: float) -> dict:
     out: dict = {}
     for method in sorted({r["method"] for r in rows}):
         rs = [r for r in rows if r["method"] == method]
-        out[method] = {k: (float(np.mean([r[k] for r in rs])), float(np.std([r[k] for r in rs])))
-                       for k in keys if all(r.get(k) is not None for r in rs)}
+        out[method] = {
+            k: (float(np.mean([r[k] for r in rs])), float(np.std([r[k] for r in rs])))
+            for k in keys
+            if all(r.get(k) is not None for r in rs)
+        }
         out[method]["n"] = len(rs)
     if "ppo" in out and "rc+lc" in out:
         gain_ppo = out["ppo"]["r_env"][0] - random_r

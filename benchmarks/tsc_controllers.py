@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.envs.spec import EnvSpec, build_env
-from forl_ma.runs.training import load_run
 from forl_ma.envs.tsc.controllers import ActuatedController, make_controllers
+from forl_ma.runs.evaluation import evaluate_policy
+from forl_ma.runs.training import load_run
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 METRICS = ("mean_waiting_time_s", "total_co2_kg", "stops_per_vehicle", "throughput", "teleports")
@@ -37,8 +37,12 @@ def controller_row(kind: str, env_name: str, env_kwargs: dict, episodes: int, se
         agents = list(probe.possible_agents)
         probe.close()
         kwargs.update(ActuatedController.env_kwargs(*agents))
-    result = evaluate_policy(lambda env: make_controllers(env.unwrapped, kind), EnvSpec(env_name, kwargs=kwargs),
-                             episodes=episodes, seed=seed)
+    result = evaluate_policy(
+        lambda env: make_controllers(env.unwrapped, kind),
+        EnvSpec(env_name, kwargs=kwargs),
+        episodes=episodes,
+        seed=seed,
+    )
     return summarise(kind, result)
 
 
@@ -58,8 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=100)
     p.add_argument("--runs", nargs="*", default=[], help="run folders of trained agents to add")
     p.add_argument("--controllers", nargs="*", default=list(CONTROLLERS))
-    p.add_argument("--episode-seconds", type=int, default=3600,
-                   help="episode length [s] for every row, trained runs included (whatever they trained on)")
+    p.add_argument(
+        "--episode-seconds",
+        type=int,
+        default=3600,
+        help="episode length [s] for every row, trained runs included (whatever they trained on)",
+    )
     p.add_argument("--out", default="results/tsc_controllers")
     a = p.parse_args(argv)
     rows = []
@@ -70,8 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     for run in a.runs:
         config, model = load_run(run)
         if config.env.kwargs.get("episode_seconds", a.episode_seconds) != a.episode_seconds:
-            print(f"{Path(run).name}: trained on {config.env.kwargs['episode_seconds']} s episodes, "
-                  f"evaluated on {a.episode_seconds} s like the controllers", flush=True)
+            print(
+                f"{Path(run).name}: trained on {config.env.kwargs['episode_seconds']} s episodes, "
+                f"evaluated on {a.episode_seconds} s like the controllers",
+                flush=True,
+            )
         env = config.env.replace(kwargs={"episode_seconds": a.episode_seconds})  # the controllers' episodes
         result = evaluate_policy(model, env, episodes=a.episodes, seed=a.seed)
         row = summarise(Path(run).name, result)
@@ -81,8 +92,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\n{a.env}, {a.episodes} episodes (seeds {a.seed}..{a.seed + a.episodes - 1})")
     print(f"{'agent':<16} {'wait [s]':>14} {'CO2 [kg]':>12} {'stops/veh':>10} {'throughput':>11}")
     for r in rows:
-        print(f"{r['agent']:<16} {r['mean_waiting_time_s']:7.1f} ± {r['mean_waiting_time_s_std']:4.1f} "
-              f"{r['total_co2_kg']:12.1f} {r['stops_per_vehicle']:10.2f} {r['throughput']:11.0f}")
+        print(
+            f"{r['agent']:<16} {r['mean_waiting_time_s']:7.1f} ± {r['mean_waiting_time_s_std']:4.1f} "
+            f"{r['total_co2_kg']:12.1f} {r['stops_per_vehicle']:10.2f} {r['throughput']:11.0f}"
+        )
     write_csv_atomic(Path(a.out) / "table.csv", [{k: v for k, v in r.items() if k != "IF"} for r in rows])
     write_json_atomic(Path(a.out) / "table.json", {"rows": rows, "argv": sys.argv})
     return 0

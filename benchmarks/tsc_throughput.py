@@ -56,8 +56,20 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_SRL_DIR = os.path.expanduser("~/.cache/forl_ma/sumo_rl")
-KINDS = ("bare_static", "bare_random", "bare_replay", "ours", "ours_no_co2", "ours_lean", "sumo_rl", "sumo_rl_libsumo",
-         "bare_replay_sumo_rl", "grid_v0", "resco_cologne1", "resco_ingolstadt1")
+KINDS = (
+    "bare_static",
+    "bare_random",
+    "bare_replay",
+    "ours",
+    "ours_no_co2",
+    "ours_lean",
+    "sumo_rl",
+    "sumo_rl_libsumo",
+    "bare_replay_sumo_rl",
+    "grid_v0",
+    "resco_cologne1",
+    "resco_ingolstadt1",
+)
 GRID_SECONDS = 900  # grid_v0 under random actions jams (slow SUMO): a shorter run suffices
 
 
@@ -65,8 +77,10 @@ def ensure_sumo_rl(target: str) -> str:
     """Install sumo-rl (no dependencies; they are ours already) into ``target``."""
     if not os.path.isdir(os.path.join(target, "sumo_rl")):
         os.makedirs(target, exist_ok=True)
-        subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", target,
-                        "sumo-rl==1.4.5"], check=True)
+        subprocess.run(
+            [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", target, "sumo-rl==1.4.5"],
+            check=True,
+        )
     return target
 
 
@@ -78,8 +92,25 @@ def nets(srl_dir: str) -> tuple[str, str]:
 # ----------------------------------------------------------------------------- workers
 def start_bare(libsumo, net: str, rou: str) -> None:
     """The bare simulations' SUMO: the env's options (seed 0, no logs, no teleports)."""
-    libsumo.start(["sumo", "-n", net, "-r", rou, "--seed", "0", "--no-step-log", "true", "--no-warnings", "true",
-                   "--duration-log.disable", "true", "--time-to-teleport", "-1"])
+    libsumo.start(
+        [
+            "sumo",
+            "-n",
+            net,
+            "-r",
+            rou,
+            "--seed",
+            "0",
+            "--no-step-log",
+            "true",
+            "--no-warnings",
+            "true",
+            "--duration-log.disable",
+            "true",
+            "--time-to-teleport",
+            "-1",
+        ]
+    )
 
 
 def run_bare(net: str, rou: str, seconds: int, random_control: bool) -> float:
@@ -116,8 +147,14 @@ def record_signal_states(net: str, rou: str, seconds: int) -> list[str]:
     """The light's state in every simulated second of ``run_ours``'s episode (untimed): the
     same seed and random actions, so ``bare_replay`` steps exactly the same traffic."""
     states: list[str] = []
-    run_ours(net, rou, seconds, "none", records=False,
-             listener=lambda env: states.append(env.conn.trafficlight.getRedYellowGreenState(env.agents[0])))
+    run_ours(
+        net,
+        rou,
+        seconds,
+        "none",
+        records=False,
+        listener=lambda env: states.append(env.conn.trafficlight.getRedYellowGreenState(env.agents[0])),
+    )
     return states
 
 
@@ -155,20 +192,43 @@ def resco_files(srl_dir: str, name: str) -> tuple[str, str, int]:
     return os.path.join(d, f"{name}.net.xml"), os.path.join(d, f"{name}.rou.xml"), int(float(begin))
 
 
-def run_ours(net: str, rou: str, seconds: int, co2: str, env_name: str = "tsc_v0", records: bool = True,
-             listener=None, begin: int = 0) -> float:
+def run_ours(
+    net: str,
+    rou: str,
+    seconds: int,
+    co2: str,
+    env_name: str = "tsc_v0",
+    records: bool = True,
+    listener=None,
+    begin: int = 0,
+) -> float:
     import random
 
     sys.path.insert(0, ROOT)
     from forl_ma.envs import registry
 
     if env_name == "tsc_v0" and begin:  # a RESCO map: its own timings (network yellow, no min green)
-        env = registry.make_parallel_env("tsc_v0", net_file=net, route_file=rou, episode_seconds=seconds,
-                                         begin_seconds=begin, co2=co2, vehicle_records=records)
+        env = registry.make_parallel_env(
+            "tsc_v0",
+            net_file=net,
+            route_file=rou,
+            episode_seconds=seconds,
+            begin_seconds=begin,
+            co2=co2,
+            vehicle_records=records,
+        )
     elif env_name == "tsc_v0":
-        env = registry.make_parallel_env("tsc_v0", net_file=net, route_file=rou, episode_seconds=seconds,
-                                         yellow_time=2, min_green=5, time_to_teleport=-1, co2=co2,
-                                         vehicle_records=records)
+        env = registry.make_parallel_env(
+            "tsc_v0",
+            net_file=net,
+            route_file=rou,
+            episode_seconds=seconds,
+            yellow_time=2,
+            min_green=5,
+            time_to_teleport=-1,
+            co2=co2,
+            vehicle_records=records,
+        )
     else:
         env = registry.make_parallel_env(env_name, episode_seconds=seconds, co2=co2)
     if listener is not None:
@@ -201,9 +261,18 @@ def run_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str, use_libsumo: boo
     sys.path.insert(0, srl_dir)
     from sumo_rl import SumoEnvironment
 
-    env = SumoEnvironment(net_file=net, route_file=rou, single_agent=True, use_gui=False,
-                          num_seconds=seconds, delta_time=3, yellow_time=2, min_green=5,
-                          sumo_seed=0, sumo_warnings=False)
+    env = SumoEnvironment(
+        net_file=net,
+        route_file=rou,
+        single_agent=True,
+        use_gui=False,
+        num_seconds=seconds,
+        delta_time=3,
+        yellow_time=2,
+        min_green=5,
+        sumo_seed=0,
+        sumo_warnings=False,
+    )
     env.reset(seed=0)
     env.action_space.seed(0)
     if record is not None:  # env.sumo: the traci module, libsumo's functions copied into it
@@ -241,8 +310,14 @@ def run_bare_replay_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str) -> f
         return start(cmd, *args, **kwargs)
 
     traci.start = capturing_start
-    run_sumo_rl(net, rou, seconds, srl_dir, True,
-                record=lambda ls: states.append(ls.trafficlight.getRedYellowGreenState(ls.trafficlight.getIDList()[0])))
+    run_sumo_rl(
+        net,
+        rou,
+        seconds,
+        srl_dir,
+        True,
+        record=lambda ls: states.append(ls.trafficlight.getRedYellowGreenState(ls.trafficlight.getIDList()[0])),
+    )
     traci.start = start
     traci.start(cmds[-1])
     return replay(traci, states[:seconds])
@@ -274,7 +349,7 @@ def worker_main(argv: list[str]) -> None:
     elif kind in ("grid_v0", "intersection_v0", "arterial_v0"):
         v = run_ours("", "", min(seconds, GRID_SECONDS), "all", env_name=kind)
     elif kind.startswith("resco_"):
-        r_net, r_rou, begin = resco_files(srl, kind[len("resco_"):])
+        r_net, r_rou, begin = resco_files(srl, kind[len("resco_") :])
         v = run_ours(r_net, r_rou, seconds, "all", begin=begin)
     else:
         raise SystemExit(f"unknown kind {kind}")
@@ -324,8 +399,10 @@ def main() -> None:
             samples[k].append(measure(k, args.seconds, net, rou, srl))
             print(f"round {r + 1}/{args.rounds} {k:16s} {samples[k][-1]:8.0f} sim-s/wall-s", flush=True)
     med = {k: statistics.median(v) for k, v in samples.items()}
-    rows = [{"config": k, "median_sim_s_per_wall_s": round(med[k], 1),
-             "samples": " ".join(f"{x:.0f}" for x in samples[k])} for k in kinds]
+    rows = [
+        {"config": k, "median_sim_s_per_wall_s": round(med[k], 1), "samples": " ".join(f"{x:.0f}" for x in samples[k])}
+        for k in kinds
+    ]
     workers = {}
     if not args.skip_workers:
         for n in (1, 2, 4):
@@ -338,16 +415,34 @@ def main() -> None:
                 else:
                     tries.append(measure("ours_workers", args.seconds, net, rou, srl, n_procs=n))
             workers[n] = max(tries)
-            rows.append({"config": f"ours x{n} worker processes, best aggregate (in-loop / incl. start-up)",
-                         "median_sim_s_per_wall_s": round(workers[n][0], 1), "samples": f"{workers[n][1]:.0f}"})
-    pairs = [("ours", "sumo_rl"), ("ours_lean", "sumo_rl"), ("ours", "sumo_rl_libsumo"),
-             ("ours_lean", "sumo_rl_libsumo"), ("bare_static", "ours"), ("bare_random", "ours"),
-             ("bare_random", "ours_no_co2"), ("bare_random", "ours_lean"), ("bare_static", "ours_lean"),
-             ("bare_replay", "ours"), ("bare_replay", "ours_lean"), ("bare_replay_sumo_rl", "sumo_rl_libsumo"),
-             ("bare_replay", "sumo_rl_libsumo")]
+            rows.append(
+                {
+                    "config": f"ours x{n} worker processes, best aggregate (in-loop / incl. start-up)",
+                    "median_sim_s_per_wall_s": round(workers[n][0], 1),
+                    "samples": f"{workers[n][1]:.0f}",
+                }
+            )
+    pairs = [
+        ("ours", "sumo_rl"),
+        ("ours_lean", "sumo_rl"),
+        ("ours", "sumo_rl_libsumo"),
+        ("ours_lean", "sumo_rl_libsumo"),
+        ("bare_static", "ours"),
+        ("bare_random", "ours"),
+        ("bare_random", "ours_no_co2"),
+        ("bare_random", "ours_lean"),
+        ("bare_static", "ours_lean"),
+        ("bare_replay", "ours"),
+        ("bare_replay", "ours_lean"),
+        ("bare_replay_sumo_rl", "sumo_rl_libsumo"),
+        ("bare_replay", "sumo_rl_libsumo"),
+    ]
     # ratios paired within each round (the machine's load drifts between rounds), then median
-    ratios = {f"{a} / {b}": statistics.median(x / y for x, y in zip(samples[a], samples[b]))
-              for a, b in pairs if a in samples and b in samples}
+    ratios = {
+        f"{a} / {b}": statistics.median(x / y for x, y in zip(samples[a], samples[b]))
+        for a, b in pairs
+        if a in samples and b in samples
+    }
     # best of the rounds (the least-disturbed run of each kind, as timeit reports): on a shared
     # VM whose speed drifts within a round this is the steadier statistic
     best = {k: max(v) for k, v in samples.items()}
@@ -360,24 +455,44 @@ def main() -> None:
     for k, v in ratios.items():
         print(f"{k:40s} {v:12.2f}x {best_ratios[k]:14.2f}x")
     # the issue's two targets, and the bound the first one runs into
-    targets = [("ours / sumo_rl_libsumo", ">=", 2.0), ("ours / sumo_rl", ">=", 2.0),
-               ("bare_replay / ours", "<=", 1.5), ("bare_replay / ours_lean", "<=", 1.5)]
+    targets = [
+        ("ours / sumo_rl_libsumo", ">=", 2.0),
+        ("ours / sumo_rl", ">=", 2.0),
+        ("bare_replay / ours", "<=", 1.5),
+        ("bare_replay / ours_lean", "<=", 1.5),
+    ]
     print("\ntargets (issue 3): ours >= 2x sumo-rl, bare libsumo on the same traffic <= 1.5x ours")
     for k, op, bound in targets:
         if k in ratios:
             met = [(r >= bound if op == ">=" else r <= bound) for r in (ratios[k], best_ratios[k])]
-            print(f"  {k:30s} {ratios[k]:6.2f}x / {best_ratios[k]:6.2f}x  {op} {bound:g}: "
-                  + " / ".join("met" if m else "NOT met" for m in met))
+            print(
+                f"  {k:30s} {ratios[k]:6.2f}x / {best_ratios[k]:6.2f}x  {op} {bound:g}: "
+                + " / ".join("met" if m else "NOT met" for m in met)
+            )
     k = "bare_replay_sumo_rl / sumo_rl_libsumo"
     if k in ratios:
-        print(f"  sumo-rl's floor (bare libsumo replaying sumo-rl's own simulation, nothing read): "
-              f"{ratios[k]:.2f}x / {best_ratios[k]:.2f}x sumo-rl (libsumo); no env can be faster than its floor")
+        print(
+            f"  sumo-rl's floor (bare libsumo replaying sumo-rl's own simulation, nothing read): "
+            f"{ratios[k]:.2f}x / {best_ratios[k]:.2f}x sumo-rl (libsumo); no env can be faster than its floor"
+        )
     sys.path.insert(0, ROOT)
     from forl_ma.utils import write_csv_atomic, write_json_atomic
 
-    write_json_atomic(os.path.join(args.out, "tsc_throughput.json"), {
-        "seconds": args.seconds, "rounds": args.rounds, "samples": samples, "median": med, "workers": workers,
-        "ratios": ratios, "best": best, "best_ratios": best_ratios, "cpu_count": os.cpu_count(), "load_avg_at_end": os.getloadavg()})
+    write_json_atomic(
+        os.path.join(args.out, "tsc_throughput.json"),
+        {
+            "seconds": args.seconds,
+            "rounds": args.rounds,
+            "samples": samples,
+            "median": med,
+            "workers": workers,
+            "ratios": ratios,
+            "best": best,
+            "best_ratios": best_ratios,
+            "cpu_count": os.cpu_count(),
+            "load_avg_at_end": os.getloadavg(),
+        },
+    )
     write_csv_atomic(os.path.join(args.out, "tsc_throughput.csv"), rows)
     print(f"\nwrote {args.out}/tsc_throughput.json and .csv")
 

@@ -26,8 +26,8 @@ import gymnasium
 from forl_ma.agents.vec_env import WorkerError
 from forl_ma.envs.registry import registered_envs
 from forl_ma.envs.spec import EnvSpec, SharingSpec
-from forl_ma.forl.spec import ENTROPY_HEADS, ForecastSpec, LossConditioningSpec
 from forl_ma.experiments.demo import run_demo
+from forl_ma.forl.spec import ENTROPY_HEADS, ForecastSpec, LossConditioningSpec
 from forl_ma.probes.cli import add_probe_parser, run_probe
 from forl_ma.runs.cli_options import add_fields, given_fields
 from forl_ma.runs.config import ALGOS, FINETUNE_OVERRIDES, METHODS, AlgoSpec, RunConfig
@@ -40,26 +40,45 @@ from forl_ma.utils.cli_args import json_object
 
 #: failures the command line reports in one line (exit 2): bad configs and files, OS errors,
 #: a worker's error, gymnasium's checks (e.g. a negative seed), an inf action, SB3's asserts
-EXPECTED_ERRORS = (ValueError, TypeError, KeyError, OSError, AssertionError, OverflowError, WorkerError,
-                   gymnasium.error.Error)
+EXPECTED_ERRORS = (
+    ValueError,
+    TypeError,
+    KeyError,
+    OSError,
+    AssertionError,
+    OverflowError,
+    WorkerError,
+    gymnasium.error.Error,
+)
 
 
 def _add_train(sub, common) -> None:
-    p = sub.add_parser("train", parents=[common], help="train PPO or a FoRL agent; writes a run folder",
-                       description=f"Train one run. Known env names: {', '.join(registered_envs())}; or an "
-                                   "import path (package.module with parallel_env(), or package.module:factory).")
+    p = sub.add_parser(
+        "train",
+        parents=[common],
+        help="train PPO or a FoRL agent; writes a run folder",
+        description=f"Train one run. Known env names: {', '.join(registered_envs())}; or an "
+        "import path (package.module with parallel_env(), or package.module:factory).",
+    )
     add_fields(p, RunConfig, only=("method", "timesteps"), choices={"method": METHODS})
     add_fields(p, EnvSpec, skip=("forecast",))
     add_fields(p, ForecastSpec)
     add_fields(p, LossConditioningSpec, choices={"entropy_heads": ENTROPY_HEADS})
     add_fields(p, AlgoSpec, choices={"algo": ALGOS})
-    p.add_argument("--out", default=None,
-                   help="run folder to create (or an unfinished run of the same config, which is continued)")
-    p.add_argument("--resume", default=None, metavar="RUN", help="continue the interrupted or killed run RUN to its "
-                   "target steps, from its last checkpoint (the other flags are ignored)")
+    p.add_argument(
+        "--out", default=None, help="run folder to create (or an unfinished run of the same config, which is continued)"
+    )
+    p.add_argument(
+        "--resume",
+        default=None,
+        metavar="RUN",
+        help="continue the interrupted or killed run RUN to its "
+        "target steps, from its last checkpoint (the other flags are ignored)",
+    )
     p.add_argument("--overwrite", action="store_true", help="delete what --out holds first")
-    p.add_argument("--checkpoint-every", type=int, default=None,
-                   help=f"steps between checkpoints (default {CHECKPOINT_EVERY:,})")
+    p.add_argument(
+        "--checkpoint-every", type=int, default=None, help=f"steps between checkpoints (default {CHECKPOINT_EVERY:,})"
+    )
 
 
 def _add_evaluate(sub, common) -> None:
@@ -71,13 +90,19 @@ def _add_evaluate(sub, common) -> None:
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON env options overriding the run's")
     p.add_argument("--glosa", type=json_object, default=None, help="JSON GLOSA options replacing the run's")
     p.add_argument("--json", default=None, help="output file (default RUN/eval.json)")
-    p.add_argument("--trust-pickle", action="store_true",
-                   help="also read SB3 .zip models and file-writing SUMO options (runs code: only your own files)")
+    p.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="also read SB3 .zip models and file-writing SUMO options (runs code: only your own files)",
+    )
 
 
 def _add_finetune(sub, common) -> None:
-    p = sub.add_parser("finetune", parents=[common],
-                       help="continue training a run under changed env options (e.g. GLOSA on) or FoRL weights")
+    p = sub.add_parser(
+        "finetune",
+        parents=[common],
+        help="continue training a run under changed env options (e.g. GLOSA on) or FoRL weights",
+    )
     p.add_argument("run", help="run folder made by `forl-ma train`")
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON env options merged into the run's")
     p.add_argument("--glosa", type=json_object, default=None, help="JSON GLOSA options (GlosaConfig fields)")
@@ -85,8 +110,11 @@ def _add_finetune(sub, common) -> None:
     add_fields(p, LossConditioningSpec, only=FINETUNE_OVERRIDES, choices={"entropy_heads": ENTROPY_HEADS})
     p.add_argument("--timesteps", type=int, required=True)
     p.add_argument("--out", required=True, help="run folder to create")
-    p.add_argument("--trust-pickle", action="store_true",
-                   help="also read SB3 .zip models and file-writing SUMO options (runs code: only your own files)")
+    p.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="also read SB3 .zip models and file-writing SUMO options (runs code: only your own files)",
+    )
 
 
 def train_config(a: argparse.Namespace) -> RunConfig:
@@ -100,8 +128,14 @@ def train_config(a: argparse.Namespace) -> RunConfig:
     run = given_fields(a, RunConfig)
     method = run.pop("method", RunConfig.method)
     forecast, loss = given_fields(a, ForecastSpec), given_fields(a, LossConditioningSpec)
-    return RunConfig.for_method(method, EnvSpec(kwargs=kwargs, **env), forecast=forecast or None,
-                                loss=loss or None, algo=AlgoSpec(**given_fields(a, AlgoSpec)), **run)
+    return RunConfig.for_method(
+        method,
+        EnvSpec(kwargs=kwargs, **env),
+        forecast=forecast or None,
+        loss=loss or None,
+        algo=AlgoSpec(**given_fields(a, AlgoSpec)),
+        **run,
+    )
 
 
 def cmd_train(a) -> int:
@@ -117,8 +151,9 @@ def cmd_train(a) -> int:
 
 def cmd_finetune(a) -> int:
     overrides = {**given_fields(a, ForecastSpec), **given_fields(a, LossConditioningSpec)}
-    run_dir = finetune(a.run, a.out, a.timesteps, a.env_kwargs, overrides=overrides, glosa=a.glosa,
-                       trust_pickle=a.trust_pickle)
+    run_dir = finetune(
+        a.run, a.out, a.timesteps, a.env_kwargs, overrides=overrides, glosa=a.glosa, trust_pickle=a.trust_pickle
+    )
     print(f"fine-tuned run saved in {run_dir}")
     return 0
 
@@ -140,8 +175,10 @@ def cmd_evaluate(a) -> int:
 
 
 def format_evaluation(result: dict) -> str:
-    lines = [f"episodes {result['episodes']} ({'deterministic' if result['deterministic'] else 'stochastic'})",
-             f"r_env  {result['r_env_mean']:.2f} ± {result['r_env_std']:.2f}"]
+    lines = [
+        f"episodes {result['episodes']} ({'deterministic' if result['deterministic'] else 'stochastic'})",
+        f"r_env  {result['r_env_mean']:.2f} ± {result['r_env_std']:.2f}",
+    ]
     for h, v in result.get("IF", {}).items():
         lines.append(f"IF({h})  {100 * v:.1f} %")
     for h, v in result.get("ERR", {}).items():
@@ -160,27 +197,40 @@ def cmd_status(a) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                        help="show the full traceback of an error")
-    parser = argparse.ArgumentParser(prog="forl-ma", description="Forecasting-Conditioned RL for multi-agent coordination")
+    common.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help="show the full traceback of an error"
+    )
+    parser = argparse.ArgumentParser(
+        prog="forl-ma", description="Forecasting-Conditioned RL for multi-agent coordination"
+    )
     parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
     sub = parser.add_subparsers(dest="command", required=True)
     _add_train(sub, common)
     _add_evaluate(sub, common)
     _add_finetune(sub, common)
-    p = sub.add_parser("demo", parents=[common],
-                       help="the main job: PPO and FoRL signals with and without GLOSA on intersection_v0")
+    p = sub.add_parser(
+        "demo", parents=[common], help="the main job: PPO and FoRL signals with and without GLOSA on intersection_v0"
+    )
     p.add_argument("--out", default="results/demo")
     p.add_argument("--episodes", type=int, default=4, help="evaluation episodes (1200 s each) per row")
-    p.add_argument("--checkpoints", default=None, help="folder with ppo/, forl5/, forl5_glosa_ft/ run folders "
-                   "(default: the shipped ones)")
+    p.add_argument(
+        "--checkpoints",
+        default=None,
+        help="folder with ppo/, forl5/, forl5_glosa_ft/ run folders (default: the shipped ones)",
+    )
     p.add_argument("--train", action="store_true", help="train the three agents first instead of loading checkpoints")
     p.add_argument("--timesteps", type=int, default=None, help="with --train: steps per agent (default 50,000)")
-    p.add_argument("--ft-timesteps", type=int, default=None, help="with --train: GLOSA fine-tuning steps (default 20,000)")
-    p.add_argument("--trust-pickle", action="store_true",
-                   help="also read SB3 .zip models (unpickling runs code: only your own files)")
-    p = sub.add_parser("status", parents=[common],
-                       help="running, finished, interrupted, failed or dead: what became of a run folder")
+    p.add_argument(
+        "--ft-timesteps", type=int, default=None, help="with --train: GLOSA fine-tuning steps (default 20,000)"
+    )
+    p.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="also read SB3 .zip models (unpickling runs code: only your own files)",
+    )
+    p = sub.add_parser(
+        "status", parents=[common], help="running, finished, interrupted, failed or dead: what became of a run folder"
+    )
     p.add_argument("run", help="run folder made by `forl-ma train`")
     add_probe_parser(sub, parents=[common])
     add_check_parser(sub, parents=[common])
@@ -191,8 +241,15 @@ def main(argv: list[str] | None = None) -> int:
     """Run one ``forl-ma`` command; returns the exit status (2 for an expected failure)."""
     parser = build_parser()
     a = parser.parse_args(argv)
-    handlers = {"train": cmd_train, "evaluate": cmd_evaluate, "finetune": cmd_finetune, "demo": cmd_demo,
-                "probe": run_probe, "check": run_check, "status": cmd_status}
+    handlers = {
+        "train": cmd_train,
+        "evaluate": cmd_evaluate,
+        "finetune": cmd_finetune,
+        "demo": cmd_demo,
+        "probe": run_probe,
+        "check": run_check,
+        "status": cmd_status,
+    }
     try:
         return handlers[a.command](a)
     except KeyboardInterrupt as exc:

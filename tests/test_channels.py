@@ -7,7 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from forl_ma.channels import Channel, ConfidenceFilter, Forecast, HorizonCap, Latency, Loss, Perfect, UnknownParticipantError
+from forl_ma.channels import (
+    Channel,
+    ConfidenceFilter,
+    Forecast,
+    HorizonCap,
+    Latency,
+    Loss,
+    Perfect,
+    UnknownParticipantError,
+)
 
 
 def fc(time=30.0, actions=(2, 0, 1), sender="tls0", step=3.0, probs=None):
@@ -483,8 +492,10 @@ class TestCustomStage:
             def apply(self, message, receiver, arrival):
                 return "oops"
 
-        for stage, err, match in ((Early(), ValueError, "before the message's time"),
-                                  (Garbage(), TypeError, "must return")):
+        for stage, err, match in (
+            (Early(), ValueError, "before the message's time"),
+            (Garbage(), TypeError, "must return"),
+        ):
             ch = Channel(stage)
             ch.subscribe("r")
             with pytest.raises(err, match=match):

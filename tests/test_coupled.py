@@ -9,9 +9,9 @@ import pytest
 from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils import parallel_to_aec
 
-from forl_ma.forl import FoRLWrapper
-from forl_ma.coupling.forecast_sharing import ForecastSharingWrapper, upstream_neighbours
 from forl_ma.channels import Channel, Forecast, Latency
+from forl_ma.coupling.forecast_sharing import ForecastSharingWrapper, upstream_neighbours
+from forl_ma.forl import FoRLWrapper
 from forl_ma.testing.toy_envs import ToyEnv
 
 
@@ -60,15 +60,20 @@ def test_non_uniform_keeps_unlisted_agents_unchanged():
 def test_both_orders_give_the_same_neighbour_encoding():
     acts = [np.array([1, 2, 0]), np.array([0, 1, 1]), np.array([2, 2, 0])]
     ch1, ch2 = Channel(), Channel()
-    inner = FoRLWrapper(ForecastSharingWrapper(toy(), ch1, {"d2": ["d1"]}, horizon=2, step_length=3.0),
-                        horizon=3, channel=ch1, step_length=3.0)
-    outer = ForecastSharingWrapper(FoRLWrapper(toy(), horizon=3, channel=ch2, step_length=3.0), ch2,
-                                   {"d2": ["d1"]}, horizon=2, step_length=3.0)
+    inner = FoRLWrapper(
+        ForecastSharingWrapper(toy(), ch1, {"d2": ["d1"]}, horizon=2, step_length=3.0),
+        horizon=3,
+        channel=ch1,
+        step_length=3.0,
+    )
+    outer = ForecastSharingWrapper(
+        FoRLWrapper(toy(), horizon=3, channel=ch2, step_length=3.0), ch2, {"d2": ["d1"]}, horizon=2, step_length=3.0
+    )
     inner.reset(seed=0), outer.reset(seed=0)
     for a in acts:
         o1, *_ = inner.step({"d1": a, "d2": a})
         o2, *_ = outer.step({"d1": a, "d2": a})
-        enc1 = o1["d2"][2:2 + 7]  # inner: env obs, neighbour encoding, own feedback
+        enc1 = o1["d2"][2 : 2 + 7]  # inner: env obs, neighbour encoding, own feedback
         enc2 = o2["d2"][-7:]  # outer: FoRL obs (env obs + feedback), neighbour encoding
         assert enc1.tolist() == enc2.tolist()
         assert enc1.tolist() == one_hot(list(a[1:3])) + [0.0]
@@ -76,8 +81,12 @@ def test_both_orders_give_the_same_neighbour_encoding():
 
 def test_latency_delays_what_the_neighbour_sees():
     ch = Channel([Latency(4.0)])
-    env = FoRLWrapper(ForecastSharingWrapper(toy(), ch, {"d2": ["d1"]}, horizon=2, step_length=3.0),
-                      horizon=3, channel=ch, step_length=3.0)
+    env = FoRLWrapper(
+        ForecastSharingWrapper(toy(), ch, {"d2": ["d1"]}, horizon=2, step_length=3.0),
+        horizon=3,
+        channel=ch,
+        step_length=3.0,
+    )
     env.reset(seed=0)
     zero = np.zeros(3, dtype=np.int64)
     obs, *_ = env.step({"d1": np.array([1, 2, 0]), "d2": zero})  # published at 0, arrives at 4
@@ -100,8 +109,12 @@ def test_stale_message_sets_the_nothing_delivered_flag():
 def test_parallel_and_aec_api_on_toy():
     def make():
         ch = Channel()
-        return FoRLWrapper(ForecastSharingWrapper(toy(length=8), ch, {"d2": ["d1"], "d1": ["d2"]}, horizon=3,
-                                                  step_length=3.0), horizon=3, channel=ch, step_length=3.0)
+        return FoRLWrapper(
+            ForecastSharingWrapper(toy(length=8), ch, {"d2": ["d1"], "d1": ["d2"]}, horizon=3, step_length=3.0),
+            horizon=3,
+            channel=ch,
+            step_length=3.0,
+        )
 
     parallel_api_test(make(), num_cycles=20)
     api_test(parallel_to_aec(make()), num_cycles=20)
@@ -126,14 +139,14 @@ def test_api_on_arterial_with_forl_signals(api):
             obs, _ = env.reset(seed=0)
             for _ in range(3):
                 obs, *_ = env.step({a: np.full(5, 1) for a in env.agents})
-            enc = obs[middle][base:base + 2 * (5 * n + 1)]
+            enc = obs[middle][base : base + 2 * (5 * n + 1)]
             # both neighbours announced phase 1 for every step: slots 0..3 known, slot 4 beyond
             expected = (one_hot([1, 1, 1, 1, None], n) + [0.0]) * 2
             assert enc.tolist() == expected
             for a in agents:
                 assert obs[a].shape == env.observation_space(a).shape and obs[a].dtype == np.float32
             # the ends have one neighbour: their second slot is empty (flag set)
-            end = obs[agents[0]][base:base + 2 * (5 * n + 1)]
+            end = obs[agents[0]][base : base + 2 * (5 * n + 1)]
             assert end.tolist() == one_hot([1, 1, 1, 1, None], n) + [0.0] + [0.0] * 5 * n + [1.0]
             assert all(env.observation_space(a) == env.observation_space(agents[0]) for a in agents)  # sharing
         else:
@@ -156,7 +169,7 @@ def test_uses_the_glosa_channel_of_the_env():
         obs, *_ = env.step({a: np.array([2, 3, 0]) for a in env.agents})
         n = raw.action_space("A0").n
         base = raw.observation_space("B0").shape[0]
-        assert obs["B0"][base:base + 2 * n + 1].tolist() == one_hot([3, 0], n) + [0.0]
+        assert obs["B0"][base : base + 2 * n + 1].tolist() == one_hot([3, 0], n) + [0.0]
         assert raw.glosa.publishers["A0"].published == 0  # the FoRL wrapper announced A0
     finally:
         raw.close()
@@ -196,19 +209,32 @@ def test_coupled_forl_signals_train_on_arterial():
     import pickle
 
     from forl_ma.agents.forl_ppo import FoRLPPO
+    from forl_ma.agents.vec_env import ParallelVecEnv
     from forl_ma.envs.spec import EnvSpec, SharingSpec, build_env
     from forl_ma.forl.spec import ForecastSpec
-    from forl_ma.agents.vec_env import ParallelVecEnv
 
-    spec = EnvSpec("arterial_v0", kwargs={"episode_seconds": 60, "reward_scale": 0.01},
-                   sharing=SharingSpec(horizon=3), forecast=ForecastSpec(horizon=3, kappa=0.1))
+    spec = EnvSpec(
+        "arterial_v0",
+        kwargs={"episode_seconds": 60, "reward_scale": 0.01},
+        sharing=SharingSpec(horizon=3),
+        forecast=ForecastSpec(horizon=3, kappa=0.1),
+    )
     factory = functools.partial(build_env, spec)
     factory = pickle.loads(pickle.dumps(factory))
     vec = ParallelVecEnv([factory], subprocess=False)
     try:
         assert vec.num_envs == 3  # three lights share one policy
-        model = FoRLPPO("MlpPolicy", vec, horizon=3, lam=0.5, n_steps=16, batch_size=16, n_epochs=1, seed=0,
-                        policy_kwargs={"net_arch": [32]})
+        model = FoRLPPO(
+            "MlpPolicy",
+            vec,
+            horizon=3,
+            lam=0.5,
+            n_steps=16,
+            batch_size=16,
+            n_epochs=1,
+            seed=0,
+            policy_kwargs={"net_arch": [32]},
+        )
         model.learn(48)
         channel = vec.get_attr("channel")[0]  # the FoRL wrapper's channel is the sharing wrapper's
         assert set(channel.receivers) == {"coupled:A0", "coupled:B0", "coupled:C0"}

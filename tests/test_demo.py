@@ -51,8 +51,10 @@ def test_demo_on_shipped_checkpoints(tmp_path, capsys):
 @pytest.mark.slow
 def test_demo_trains_its_own_agents(tmp_path, capsys):
     out = tmp_path / "demo"
-    assert cli_main(["demo", "--train", "--timesteps", "64", "--ft-timesteps", "64", "--episodes", "1",
-                     "--out", str(out)]) == 0
+    assert (
+        cli_main(["demo", "--train", "--timesteps", "64", "--ft-timesteps", "64", "--episodes", "1", "--out", str(out)])
+        == 0
+    )
     summary = _check_outputs(out, capsys)
     assert summary["checkpoints"] == str(out / "runs")
     ft = json.loads((out / "runs" / "forl5_glosa_ft" / "config.json").read_text())

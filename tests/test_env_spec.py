@@ -14,7 +14,7 @@ from pettingzoo.test import parallel_api_test
 from forl_ma.cli import main as cli_main
 from forl_ma.envs.registry import make_parallel_env, register_env
 from forl_ma.envs.spec import EnvSpec, build_env
-from forl_ma.forl import FoRLWrapper, ForecastSpec
+from forl_ma.forl import ForecastSpec, FoRLWrapper
 from forl_ma.runs.config import ConfigError, RunConfig, load_config
 
 TINY = ["--n-envs", "1", "--algo-kwargs", '{"n_steps": 64, "batch_size": 64, "n_epochs": 1}', "--net-arch", "32"]
@@ -89,8 +89,16 @@ def test_registered_callable_trains_and_rebuilds(tmp_path):
     from tests.configs import run_config
 
     register_env("tiny_pursuit", small_pursuit)
-    cfg = run_config(method="rc", env="tiny_pursuit", horizon=2, kappa=0.05, timesteps=128, n_envs=1,
-                     net_arch=(32,), algo_kwargs=dict(n_steps=64, batch_size=64, n_epochs=1))
+    cfg = run_config(
+        method="rc",
+        env="tiny_pursuit",
+        horizon=2,
+        kappa=0.05,
+        timesteps=128,
+        n_envs=1,
+        net_arch=(32,),
+        algo_kwargs=dict(n_steps=64, batch_size=64, n_epochs=1),
+    )
     run = train(cfg, tmp_path / "reg", print_every_s=None)
     config, model = load_run(run)
     assert config.env.env == "tiny_pursuit" and config == cfg.resolved()
@@ -103,13 +111,37 @@ def test_registered_callable_trains_and_rebuilds(tmp_path):
 
 def test_cli_trains_pursuit_by_import_path_and_a_fresh_process_evaluates_it(tmp_path):
     out = tmp_path / "pursuit"
-    assert cli_main(["train", "--env", "pettingzoo.sisl.pursuit_v6", "--env-kwargs", '{"max_cycles": 50}',
-                     "--method", "rc", "-L", "2", "--kappa", "0.05", "--timesteps", "256", *TINY,
-                     "--out", str(out)]) == 0
+    assert (
+        cli_main(
+            [
+                "train",
+                "--env",
+                "pettingzoo.sisl.pursuit_v6",
+                "--env-kwargs",
+                '{"max_cycles": 50}',
+                "--method",
+                "rc",
+                "-L",
+                "2",
+                "--kappa",
+                "0.05",
+                "--timesteps",
+                "256",
+                *TINY,
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     saved = json.loads((out / "config.json").read_text())
     assert saved["env"]["env"] == "pettingzoo.sisl.pursuit_v6" and saved["env"]["forecast"]["horizon"] == 2
-    proc = subprocess.run([sys.executable, "-m", "forl_ma.cli", "evaluate", str(out), "--episodes", "1"],
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "forl_ma.cli", "evaluate", str(out), "--episodes", "1"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     result = json.loads((out / "eval.json").read_text())
     assert result["episode_length_mean"] == 50 and set(result["IF"]) == {"2"}
@@ -118,11 +150,15 @@ def test_cli_trains_pursuit_by_import_path_and_a_fresh_process_evaluates_it(tmp_
 def test_config_files_are_validated_naming_the_file(tmp_path):
     path = tmp_path / "config.json"
     good = RunConfig().to_dict()
-    for text, message in (("", "empty"), ("{", "not valid JSON"), ("[]", "JSON object"),
-                          (json.dumps({**good, "nosuch": 1}), "unknown keys \\['nosuch'\\]"),
-                          (json.dumps({**good, "timesteps": "10"}), "timesteps must be an integer"),
-                          (json.dumps({**good, "algo": {**good["algo"], "kwargs": {"n_stepz": 8}}}), "n_stepz"),
-                          (json.dumps({**good, "method": "lc"}), "κ = 0")):
+    for text, message in (
+        ("", "empty"),
+        ("{", "not valid JSON"),
+        ("[]", "JSON object"),
+        (json.dumps({**good, "nosuch": 1}), "unknown keys \\['nosuch'\\]"),
+        (json.dumps({**good, "timesteps": "10"}), "timesteps must be an integer"),
+        (json.dumps({**good, "algo": {**good["algo"], "kwargs": {"n_stepz": 8}}}), "n_stepz"),
+        (json.dumps({**good, "method": "lc"}), "κ = 0"),
+    ):
         path.write_text(text)
         with pytest.raises(ConfigError, match=message) as err:
             load_config(path)
@@ -144,21 +180,31 @@ def test_shipped_checkpoint_configs_are_in_the_current_form():
 
 
 def test_old_flat_config_with_glosa_in_env_kwargs_is_converted():
-    old = {"env": "intersection_v0", "env_kwargs": {"episode_seconds": 60, "glosa": {"penetration": 0.5}},
-           "method": "lc", "horizon": 3, "kappa": 0.0, "lam": 0.5, "seed": 2}
+    old = {
+        "env": "intersection_v0",
+        "env_kwargs": {"episode_seconds": 60, "glosa": {"penetration": 0.5}},
+        "method": "lc",
+        "horizon": 3,
+        "kappa": 0.0,
+        "lam": 0.5,
+        "seed": 2,
+    }
     config = RunConfig.from_dict(old)
     assert config.env.glosa == {"penetration": 0.5} and config.env.kwargs == {"episode_seconds": 60}
     assert (config.method, config.forecast.horizon, config.loss.lam, config.algo.seed) == ("lc", 3, 0.5, 2)
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["train", "--method", "lc", "--kappa", "0.1"], "'lc' trains with κ = 0"),
-    (["train", "--method", "ppo", "-L", "3"], "ppo"),
-    (["train", "--seed", "-1"], "seed must be an integer ≥ 0"),
-    (["train", "--env-kwargs", '{"reward_scale": NaN}'], "env_kwargs.reward_scale must be finite"),
-    (["train", "--algo-kwargs", '{"n_steps": 0}'], "n_steps must be an integer ≥ 1"),
-    (["train", "--env", "nowhere_v0"], "unknown env"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["train", "--method", "lc", "--kappa", "0.1"], "'lc' trains with κ = 0"),
+        (["train", "--method", "ppo", "-L", "3"], "ppo"),
+        (["train", "--seed", "-1"], "seed must be an integer ≥ 0"),
+        (["train", "--env-kwargs", '{"reward_scale": NaN}'], "env_kwargs.reward_scale must be finite"),
+        (["train", "--algo-kwargs", '{"n_steps": 0}'], "n_steps must be an integer ≥ 1"),
+        (["train", "--env", "nowhere_v0"], "unknown env"),
+    ],
+)
 def test_cli_config_errors_are_one_line_and_create_nothing(tmp_path, capsys, argv, message):
     out = tmp_path / "run"
     assert cli_main([*argv, "--out", str(out)]) == 2

@@ -38,8 +38,9 @@ def test_discrete_layout_split_feedback_and_weights_by_hand():
     np.testing.assert_array_equal(lay.encode_feedback(None), np.zeros(9))
     batch = np.array([[2, 0, 1, 1], [1, 2, 2, 0]])
     np.testing.assert_array_equal(lay.executed(batch), [2, 1])
-    np.testing.assert_array_equal(lay.encode_feedback_batch(lay.forecasts(batch)),
-                                  [[1, 0, 0, 0, 1, 0, 0, 1, 0], [0, 0, 1, 0, 0, 1, 1, 0, 0]])
+    np.testing.assert_array_equal(
+        lay.encode_feedback_batch(lay.forecasts(batch)), [[1, 0, 0, 0, 1, 0, 0, 1, 0], [0, 0, 1, 0, 0, 1, 1, 0, 0]]
+    )
     np.testing.assert_allclose(lay.rc_weights(0.5, 0.5), [0.5, 0.25, 0.125])  # κβ^{k-1}, eq. 8
     np.testing.assert_allclose(lay.decay_weights(0.5), [1.0, 0.5, 0.25])  # β^{k-1}, eq. 9
 
@@ -87,7 +88,11 @@ def _rollout(agent, episodes=4, L=4, seed=0):
         env.reset(seed=ep)
         while env.agents:
             if agent == "d":
-                a = rng.integers(0, 3, size=L) if plan is None or rng.random() < 0.4 else np.r_[plan[1:], rng.integers(3)]
+                a = (
+                    rng.integers(0, 3, size=L)
+                    if plan is None or rng.random() < 0.4
+                    else np.r_[plan[1:], rng.integers(3)]
+                )
             else:
                 a = rng.uniform(-1, 1, size=2 * L).astype(np.float32)
             plan = a
@@ -119,7 +124,9 @@ def test_ledger_err_equals_offline_err_on_recorded_episodes_continuous():
 def test_if_window_fold_by_hand():
     w = IFWindow(discrete=True)
     assert w.extend(w.start(), 0.0) and not w.extend(w.extend(w.start(), 0.0), 1.0)  # one miss ends a hit
-    np.testing.assert_array_equal(w.over(np.array([[0, 1, 2], [0, 1, 1]]), np.array([[0, 1, 2], [0, 1, 2]])), [True, False])
+    np.testing.assert_array_equal(
+        w.over(np.array([[0, 1, 2], [0, 1, 1]]), np.array([[0, 1, 2], [0, 1, 2]])), [True, False]
+    )
     c = IFWindow(discrete=False)
     out = c.over(np.array([[[0, 0], [3, 4]]], float), np.array([[[0, 0], [0, 0]]], float))
     np.testing.assert_allclose(out, [5.0])  # ‖(3,4)‖₂
@@ -207,8 +214,10 @@ def test_rejected_step_changes_nothing_and_a_corrected_retry_works():
     env.step({"d": np.array([1, 2, 0]), "c": np.zeros(6, np.float32)})
     assert len(published) == 2 and len(inner.received) == 1
     bad_c = np.array([0, 0, np.nan, 0, 0, 0], np.float32)  # 'd' is valid and comes first
-    for actions in ({"d": np.array([2, 0, 0]), "c": bad_c},
-                    {"d": Announcement(np.array([2, 0, 0]), [0.5, 2.0, 0.5]), "c": np.zeros(6, np.float32)}):
+    for actions in (
+        {"d": np.array([2, 0, 0]), "c": bad_c},
+        {"d": Announcement(np.array([2, 0, 0]), [0.5, 2.0, 0.5]), "c": np.zeros(6, np.float32)},
+    ):
         with pytest.raises(ValueError):
             env.step(actions)
         assert len(published) == 2 and len(inner.received) == 1  # nothing published, env not stepped

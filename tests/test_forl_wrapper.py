@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from forl_ma.forl import FoRLWrapper, ForecastLedger, ForecastSpec, rc_reward, rc_weights
+from forl_ma.forl import ForecastLedger, ForecastSpec, FoRLWrapper, rc_reward, rc_weights
 from forl_ma.testing.toy_envs import ToyEnv
 
 
@@ -21,7 +21,9 @@ def test_augmented_spaces():
     assert env.observation_space("d").shape == (2 + 3 * 3,)
     assert env.observation_space("c").shape == (2 + 3 * 2,)
     assert env.action_space("d") is env.action_space("d")
-    assert FoRLWrapper(ToyEnv(), horizon=4, feedback=False).observation_space("d") == spaces.Box(-100, 100, (2,), np.float32)
+    assert FoRLWrapper(ToyEnv(), horizon=4, feedback=False).observation_space("d") == spaces.Box(
+        -100, 100, (2,), np.float32
+    )
 
 
 def test_rc_reward_hand_computed_discrete_with_kappa_beta_and_episode_start():
@@ -174,9 +176,13 @@ def test_bad_construction_raises_clear_errors():
         FoRLWrapper(DictActionEnv(), horizon=2)
     with pytest.raises(KeyError, match="nobody"):
         FoRLWrapper(ToyEnv(), horizon=2, agents=["nobody"])
-    for kwargs, match in [({"horizon": 0}, "horizon"), ({"horizon": 2, "kappa": -1}, "kappa"),
-                          ({"horizon": 2, "beta": 0.0}, "beta"), ({"horizon": 2, "kappa": math.nan}, "kappa"),
-                          ({"horizon": 2, "channel": object()}, "publish")]:
+    for kwargs, match in [
+        ({"horizon": 0}, "horizon"),
+        ({"horizon": 2, "kappa": -1}, "kappa"),
+        ({"horizon": 2, "beta": 0.0}, "beta"),
+        ({"horizon": 2, "kappa": math.nan}, "kappa"),
+        ({"horizon": 2, "channel": object()}, "publish"),
+    ]:
         with pytest.raises((ValueError, TypeError), match=match):
             FoRLWrapper(ToyEnv(), **kwargs)
 

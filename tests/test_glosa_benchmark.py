@@ -22,8 +22,20 @@ def load_benchmark():
 def test_fixed_time_rows_end_to_end(tmp_path):
     bench = load_benchmark()
     out = tmp_path / "glosa"
-    rc = bench.main(["--rows", "fixed,fixed_glosa,fixed_sumo_glosa", "--eval-episodes", "1", "--episode-seconds", "150",
-                     "--plot-window", "0,150", "--out", str(out)])
+    rc = bench.main(
+        [
+            "--rows",
+            "fixed,fixed_glosa,fixed_sumo_glosa",
+            "--eval-episodes",
+            "1",
+            "--episode-seconds",
+            "150",
+            "--plot-window",
+            "0,150",
+            "--out",
+            str(out),
+        ]
+    )
     assert rc == 0
     table = list(csv.DictReader(open(out / "table.csv")))
     assert [r["row"] for r in table] == ["fixed", "fixed_glosa", "fixed_sumo_glosa"]
@@ -42,10 +54,40 @@ def test_fixed_time_rows_end_to_end(tmp_path):
 
 def test_checks_and_summary_on_known_numbers():
     bench = load_benchmark()
-    eps = [{"row": "fixed", "mean_waiting_time_s": 10.0, "total_co2_kg": 5.0, "IF_L": float("nan"), "stops_per_vehicle": 0.6, "mean_travel_time_s": 60.0},
-           {"row": "fixed", "mean_waiting_time_s": 12.0, "total_co2_kg": 7.0, "IF_L": float("nan"), "stops_per_vehicle": 0.4, "mean_travel_time_s": 62.0},
-           {"row": "fixed_glosa", "mean_waiting_time_s": 6.0, "total_co2_kg": 5.5, "IF_L": float("nan"), "stops_per_vehicle": 0.3, "mean_travel_time_s": 63.0},
-           {"row": "fixed_sumo_glosa", "mean_waiting_time_s": 5.0, "total_co2_kg": 6.0, "IF_L": float("nan"), "stops_per_vehicle": 0.2, "mean_travel_time_s": 61.0}]
+    eps = [
+        {
+            "row": "fixed",
+            "mean_waiting_time_s": 10.0,
+            "total_co2_kg": 5.0,
+            "IF_L": float("nan"),
+            "stops_per_vehicle": 0.6,
+            "mean_travel_time_s": 60.0,
+        },
+        {
+            "row": "fixed",
+            "mean_waiting_time_s": 12.0,
+            "total_co2_kg": 7.0,
+            "IF_L": float("nan"),
+            "stops_per_vehicle": 0.4,
+            "mean_travel_time_s": 62.0,
+        },
+        {
+            "row": "fixed_glosa",
+            "mean_waiting_time_s": 6.0,
+            "total_co2_kg": 5.5,
+            "IF_L": float("nan"),
+            "stops_per_vehicle": 0.3,
+            "mean_travel_time_s": 63.0,
+        },
+        {
+            "row": "fixed_sumo_glosa",
+            "mean_waiting_time_s": 5.0,
+            "total_co2_kg": 6.0,
+            "IF_L": float("nan"),
+            "stops_per_vehicle": 0.2,
+            "mean_travel_time_s": 61.0,
+        },
+    ]
     table = bench.summarise(eps, ["fixed", "fixed_glosa", "fixed_sumo_glosa"])
     assert table[0]["mean_waiting_time_s"] == 11.0 and table[0]["mean_waiting_time_s_std"] == 1.0
     c = bench.checks(table)

@@ -3,9 +3,9 @@ envs where its announcements drive the GLOSA fleet, so the dynamics P' it learns
 
 from __future__ import annotations
 
-import torch as th
-
 import functools
+
+import torch as th
 
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.envs.spec import build_env
@@ -16,14 +16,24 @@ KW = dict(episode_seconds=60, reward_scale=0.01)
 
 
 def test_finetune_forl_policy_under_glosa(tmp_path):
-    cfg = run_config(env="intersection_v0", env_kwargs=KW, method="rc+lc", horizon=3, timesteps=64, seed=0,
-                      n_envs=1, subprocess=False, algo_kwargs=dict(n_steps=32, batch_size=32, n_epochs=1))
+    cfg = run_config(
+        env="intersection_v0",
+        env_kwargs=KW,
+        method="rc+lc",
+        horizon=3,
+        timesteps=64,
+        seed=0,
+        n_envs=1,
+        subprocess=False,
+        algo_kwargs=dict(n_steps=32, batch_size=32, n_epochs=1),
+    )
     train(cfg, tmp_path / "base", progress_bar=False, print_every_s=None)
     config, model = load_run(tmp_path / "base")
     before = [p.detach().clone() for p in model.policy.parameters()]
     # episodes longer than the 64 fine-tuning steps, so the counters of this episode are read
-    factory = functools.partial(build_env, config.env.replace(kwargs={"episode_seconds": 300},
-                                                              glosa={"penetration": 1.0}))
+    factory = functools.partial(
+        build_env, config.env.replace(kwargs={"episode_seconds": 300}, glosa={"penetration": 1.0})
+    )
     vec = ParallelVecEnv([factory], subprocess=False)
     try:
         model.set_env(vec)

@@ -9,13 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from forl_ma.forl import Announcement, FoRLWrapper
-from forl_ma.glosa.spat import state_green
 from forl_ma.envs import intersection_v0
-from forl_ma.envs.tsc.controllers import FixedTimeController
-from forl_ma.glosa import GlosaConfig, attach_glosa
 from forl_ma.envs.spec import EnvSpec, build_env
+from forl_ma.envs.tsc.controllers import FixedTimeController
+from forl_ma.forl import Announcement, FoRLWrapper
 from forl_ma.forl.spec import ForecastSpec
+from forl_ma.glosa import GlosaConfig, attach_glosa
+from forl_ma.glosa.spat import state_green
 
 SECONDS = 240
 
@@ -217,9 +217,14 @@ def test_metrics_split_by_equipped_and_unequipped():
         split = system.split_metrics()
         n_eq, n_un, n_all = (split[g]["vehicles"] for g in ("equipped", "unequipped", "all"))
         assert n_eq > 0 and n_un > 0 and n_eq + n_un == n_all == len(env.vehicle_records)
-        assert math.isclose(split["equipped"]["total_co2_kg"] + split["unequipped"]["total_co2_kg"],
-                            split["all"]["total_co2_kg"], rel_tol=1e-9)
-        wait = (split["equipped"]["mean_waiting_time_s"] * n_eq + split["unequipped"]["mean_waiting_time_s"] * n_un) / n_all
+        assert math.isclose(
+            split["equipped"]["total_co2_kg"] + split["unequipped"]["total_co2_kg"],
+            split["all"]["total_co2_kg"],
+            rel_tol=1e-9,
+        )
+        wait = (
+            split["equipped"]["mean_waiting_time_s"] * n_eq + split["unequipped"]["mean_waiting_time_s"] * n_un
+        ) / n_all
         assert math.isclose(wait, split["all"]["mean_waiting_time_s"], rel_tol=1e-9)
         flat = system.episode_metrics()
         assert flat["equipped_vehicles"] == n_eq and flat["glosa_equipped"] == n_eq
@@ -248,17 +253,20 @@ def test_equipped_draw_is_seeded():
     assert first == a and second != first  # a new draw every episode
 
 
-@pytest.mark.parametrize("bad, match", [
-    ({"penetration": 1.5}, "penetration"),
-    ({"latency_s": -1.0}, "latency_s"),
-    ({"loss": 2.0}, "loss"),
-    ({"confidence_tau": -0.1}, "confidence_tau"),
-    ({"v_min": 10.0, "v_max": 5.0}, "v_min"),
-    ({"range_m": 0.0}, "range_m"),
-    ({"on_wrong": "panic"}, "on_wrong"),
-    ({"publishers": {"A0": "psychic"}}, "publishers"),
-    ({"horizon_cap": 0}, "horizon_cap"),
-])
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ({"penetration": 1.5}, "penetration"),
+        ({"latency_s": -1.0}, "latency_s"),
+        ({"loss": 2.0}, "loss"),
+        ({"confidence_tau": -0.1}, "confidence_tau"),
+        ({"v_min": 10.0, "v_max": 5.0}, "v_min"),
+        ({"range_m": 0.0}, "range_m"),
+        ({"on_wrong": "panic"}, "on_wrong"),
+        ({"publishers": {"A0": "psychic"}}, "publishers"),
+        ({"horizon_cap": 0}, "horizon_cap"),
+    ],
+)
 def test_bad_config_raises(bad, match):
     with pytest.raises((ValueError, TypeError), match=match):
         GlosaConfig.coerce(bad)
@@ -299,8 +307,12 @@ def test_attach_in_worker_processes_through_build_env():
 
     from forl_ma.agents.vec_env import ParallelVecEnv
 
-    spec = EnvSpec("intersection_v0", kwargs={"episode_seconds": 30, "seed": 0}, glosa={"penetration": 1.0},
-                   forecast=ForecastSpec(horizon=5, kappa=0.0))
+    spec = EnvSpec(
+        "intersection_v0",
+        kwargs={"episode_seconds": 30, "seed": 0},
+        glosa={"penetration": 1.0},
+        forecast=ForecastSpec(horizon=5, kappa=0.0),
+    )
     factory = pickle.loads(pickle.dumps(functools.partial(build_env, spec)))
     vec = ParallelVecEnv([factory, factory], subprocess=True)
     try:
@@ -343,9 +355,14 @@ def test_glosa_from_a_json_env_spec():
     """GLOSA options given as JSON (``--glosa '{...}'``) reach the fleet through build_env."""
     import json
 
-    env = build_env(EnvSpec("intersection_v0", kwargs={"seed": 0, "episode_seconds": 60},
-                            glosa=json.loads('{"penetration": 1.0, "latency_s": 1.0}'),
-                            forecast=ForecastSpec(horizon=5, kappa=0.0)))
+    env = build_env(
+        EnvSpec(
+            "intersection_v0",
+            kwargs={"seed": 0, "episode_seconds": 60},
+            glosa=json.loads('{"penetration": 1.0, "latency_s": 1.0}'),
+            forecast=ForecastSpec(horizon=5, kappa=0.0),
+        )
+    )
     raw = env.unwrapped
     try:
         assert raw.glosa.config.latency_s == 1.0 and env.channel is raw.glosa.channel

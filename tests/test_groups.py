@@ -33,7 +33,9 @@ def test_two_groups_of_different_spaces_train_and_each_policy_changes(subprocess
         assert json.loads(json.dumps(genv.grouping())) == {"groups": {"d": ["d0", "d1"], "c": ["c0"]}, "partners": {}}
         assert genv.vec_envs["d"].num_envs == 4 and genv.vec_envs["c"].num_envs == 2
         assert genv.vec_envs["c"].action_space.shape == (2,)
-        models = {g: PPO("MlpPolicy", v, n_steps=64, batch_size=128, n_epochs=1, seed=0) for g, v in genv.vec_envs.items()}
+        models = {
+            g: PPO("MlpPolicy", v, n_steps=64, batch_size=128, n_epochs=1, seed=0) for g, v in genv.vec_envs.items()
+        }
         before = {g: [p.detach().clone() for p in m.policy.parameters()] for g, m in models.items()}
         learn_groups(models, 1000)
         # equal rollouts for both groups: ceil(1000 / (64 · 6)) = 3 rollouts of 64 env steps
@@ -51,8 +53,10 @@ def test_two_groups_of_different_spaces_train_and_each_policy_changes(subprocess
 
 def test_mixed_team_with_scripted_partner_in_a_group_setting():
     genv = GroupedVecEnv([_two_kinds], groups={"walkers": ["d0"], "box": ["c0"]}, partners={"d1": _scripted})
-    models = {"walkers": A2C("MlpPolicy", genv.vec_envs["walkers"], n_steps=16, seed=1),
-              "box": A2C("MlpPolicy", genv.vec_envs["box"], n_steps=16, seed=1)}
+    models = {
+        "walkers": A2C("MlpPolicy", genv.vec_envs["walkers"], n_steps=16, seed=1),
+        "box": A2C("MlpPolicy", genv.vec_envs["box"], n_steps=16, seed=1),
+    }
     learn_groups(models, 320)
     (received,) = genv.vec_envs["box"].get_attr("received")
     assert len(received) == 160 and all(s["d1"] == 2 for s in received)
@@ -71,7 +75,10 @@ def test_groups_step_together_or_fail_clearly():
         assert obs["d"].shape == (2, 2) and obs["c"].shape == (1, 2)
         out = genv.step({"d": np.array([0, 1]), "c": np.zeros((1, 2), np.float32)})
         assert out["d"][1].tolist() == [1.0, 1.0] and out["c"][3][0]["agent"] == "c0"
-        models = {"d": PPO("MlpPolicy", genv.vec_envs["d"], n_steps=32), "c": PPO("MlpPolicy", genv.vec_envs["c"], n_steps=64)}
+        models = {
+            "d": PPO("MlpPolicy", genv.vec_envs["d"], n_steps=32),
+            "c": PPO("MlpPolicy", genv.vec_envs["c"], n_steps=64),
+        }
         with pytest.raises(ValueError, match="same n_steps"):
             learn_groups(models, 100)
         with pytest.raises(ValueError, match=r"groups \['c'\] have no model"):

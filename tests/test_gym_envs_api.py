@@ -7,8 +7,8 @@ from pettingzoo import AECEnv
 from pettingzoo.test import api_test, parallel_api_test
 from pettingzoo.utils import parallel_to_aec
 
-from forl_ma.forl import FoRLWrapper
 from forl_ma.envs import highway_v0, lunarlander_v0
+from forl_ma.forl import FoRLWrapper
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 

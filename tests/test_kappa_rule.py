@@ -13,13 +13,16 @@ def test_suggest_kappa_bounds_the_worst_step_penalty_hand_computed():
     assert suggest_kappa(1.0, horizon=3, beta=0.5, share=0.3) == pytest.approx(0.2)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(reward_scale=1.0, horizon=1), "horizon"),
-    (dict(reward_scale=0.0, horizon=5), "reward_scale"),
-    (dict(reward_scale=float("nan"), horizon=5), "reward_scale"),
-    (dict(reward_scale=1.0, horizon=5, beta=0.0), "beta"),
-    (dict(reward_scale=1.0, horizon=5, share=-1.0), "share"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(reward_scale=1.0, horizon=1), "horizon"),
+        (dict(reward_scale=0.0, horizon=5), "reward_scale"),
+        (dict(reward_scale=float("nan"), horizon=5), "reward_scale"),
+        (dict(reward_scale=1.0, horizon=5, beta=0.0), "beta"),
+        (dict(reward_scale=1.0, horizon=5, share=-1.0), "share"),
+    ],
+)
 def test_suggest_kappa_rejects_bad_input(kwargs, match):
     with pytest.raises(ValueError, match=match):
         suggest_kappa(**kwargs)

@@ -11,7 +11,9 @@ from forl_ma.agents.partners import FromEnv, RandomPartner
 from forl_ma.agents.vec_env import ParallelVecEnv, WorkerError
 from forl_ma.envs import make_parallel_env
 from forl_ma.envs.tsc.controllers import MaxPressureController
+from forl_ma.runs.training import load_run, train
 from forl_ma.testing.toy_envs import ToyEnv
+from tests.configs import run_config
 
 
 def _toy():
@@ -60,14 +62,24 @@ def test_random_partner_is_seeded_per_copy_and_reproducible():
     assert RandomPartner(ToyEnv().action_space("d"), seed=0).act(None, {"action_mask": np.array([0, 0, 1])}) == 2
 
 
+def _solo_c0():
+    return ToyEnv(length=5, agents=("c0",))
+
+
 def test_model_and_run_folder_partners_act_deterministically(tmp_path):
-    solo = ParallelVecEnv([lambda: ToyEnv(length=5, agents=("c0",))])
-    partner = PPO("MlpPolicy", solo, n_steps=16, batch_size=16, n_epochs=1, seed=1)
-    partner.learn(16)
-    run = tmp_path / "run"
-    run.mkdir()
-    partner.save(run / "model.zip")
-    (run / "config.json").write_text(json.dumps({"env": "lunarlander_v0", "method": "ppo"}))
+    run = train(
+        run_config(
+            method="ppo",
+            env=_solo_c0,
+            timesteps=16,
+            n_envs=1,
+            seed=1,
+            algo_kwargs=dict(n_steps=16, batch_size=16, n_epochs=1),
+        ),
+        tmp_path / "run",
+        print_every_s=None,
+    )
+    _, partner = load_run(run)  # a forl-ma run folder: safetensors, read without unpickling
     for spec in (partner, str(run)):
         venv = ParallelVecEnv([_toy], partners={"c0": spec})
         venv.reset()
@@ -80,7 +92,6 @@ def test_model_and_run_folder_partners_act_deterministically(tmp_path):
             np.testing.assert_allclose(step["c0"], expected, rtol=1e-6)
             seen = np.array([t + 1, np.sum(step["c0"])], np.float32)
         venv.close()
-    solo.close()
 
 
 def test_partner_errors_name_the_agent():

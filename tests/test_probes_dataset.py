@@ -1,17 +1,16 @@
 """Recording (plain and FoRL agents), dataset save/load, history windows, bad inputs."""
 
-
 import json
 
 import numpy as np
 import pytest
-from forl_ma.testing.scripted_policies import CYCLE, cycle_from_obs, cycle_policy, iid_policy
-from forl_ma.testing.toy_envs import ClockEnv
 
 from forl_ma.probes import internal_forecast
 from forl_ma.probes.dataset import AgentTrajectories, history_index, load_dataset, save_dataset
 from forl_ma.probes.policies import CallablePolicy
 from forl_ma.probes.recording import record_dataset, record_split
+from forl_ma.testing.scripted_policies import CYCLE, cycle_from_obs, cycle_policy, iid_policy
+from forl_ma.testing.toy_envs import ClockEnv
 
 
 def test_record_split_exact_size_episodes_and_time_index():

@@ -23,8 +23,9 @@ def runs(tmp_path_factory):
     out = {}
     for name, method in (("ppo", "ppo"), ("forl", "rc")):
         forl = dict(horizon=3, kappa=0.1) if method != "ppo" else {}
-        cfg = run_config(env="lunarlander_v0", method=method, timesteps=256, seed=0, n_envs=2, algo_kwargs=small,
-                         **forl)
+        cfg = run_config(
+            env="lunarlander_v0", method=method, timesteps=256, seed=0, n_envs=2, algo_kwargs=small, **forl
+        )
         out[name] = train(cfg, root / name, progress_bar=False, print_every_s=None)
     return out
 
@@ -37,9 +38,31 @@ def _probe(args_list):
 
 def test_probe_cli_end_to_end_on_ppo_and_forl_runs(runs, tmp_path, capsys):
     out = tmp_path / "probe"
-    rc = _probe([str(runs["ppo"]), str(runs["forl"]), "--horizons", "2", "3", "--train", "1500", "--val", "300",
-                 "--test", "400", "--epochs", "1", "--q-samples", "200", "--out", str(out), "--no-progress",
-                 "--dataset-dir", str(tmp_path / "data"), "--state-visitation"])
+    rc = _probe(
+        [
+            str(runs["ppo"]),
+            str(runs["forl"]),
+            "--horizons",
+            "2",
+            "3",
+            "--train",
+            "1500",
+            "--val",
+            "300",
+            "--test",
+            "400",
+            "--epochs",
+            "1",
+            "--q-samples",
+            "200",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--dataset-dir",
+            str(tmp_path / "data"),
+            "--state-visitation",
+        ]
+    )
     assert rc == 0
     text = capsys.readouterr().out
     assert "SAP_IS" in text and "state visitation" in text
@@ -88,8 +111,8 @@ def test_probe_cli_bad_inputs(tmp_path, capsys):
 
 def test_sb3_policy_outputs_match_predict(runs):
     from forl_ma.envs.spec import build_env
-    from forl_ma.runs.training import load_run
     from forl_ma.probes.policies import SB3Policy
+    from forl_ma.runs.training import load_run
 
     for name in ("ppo", "forl"):
         config, model = load_run(runs[name])

@@ -92,13 +92,15 @@ def test_internal_forecast_hand_built_announcements():
     # one episode of 5 steps, L = 3; executed A = 0 1 2 3 0
     actions = np.array([0, 1, 2, 3, 0])
     episode = np.zeros(5, dtype=np.int64)
-    forecasts = np.array([
-        [0, 1, 2],  # right for h = 1, 2, 3
-        [1, 2, 0],  # right for h = 2, wrong at k = 2 (A_3 = 3)
-        [2, 0, 0],  # wrong at k = 1
-        [3, 0, 9],  # h = 2 right; h = 3 not scored (t+2 outside episode)
-        [0, 5, 5],  # only h = 1 scored
-    ])
+    forecasts = np.array(
+        [
+            [0, 1, 2],  # right for h = 1, 2, 3
+            [1, 2, 0],  # right for h = 2, wrong at k = 2 (A_3 = 3)
+            [2, 0, 0],  # wrong at k = 1
+            [3, 0, 9],  # h = 2 right; h = 3 not scored (t+2 outside episode)
+            [0, 5, 5],  # only h = 1 scored
+        ]
+    )
     assert internal_forecast(forecasts, actions, episode, 1) == pytest.approx(1.0)
     assert internal_forecast(forecasts, actions, episode, 2) == pytest.approx(3 / 4)  # steps 0, 1, 3
     assert internal_forecast(forecasts, actions, episode, 3) == pytest.approx(1 / 3)  # step 0 of 0, 1, 2
@@ -126,14 +128,16 @@ def test_variable_length_forecast_hand_built():
     actions = np.array([0, 1, 2, 3, 0, 1])
     episode = np.zeros(6, dtype=np.int64)
     forecasts = np.array([[0, 1, 2], [1, 2, 0], [2, 3, 0], [3, 1, 1], [0, 1, 0], [1, 0, 0]])
-    probs = np.array([
-        [1.0, 0.9, 0.9],
-        [1.0, 0.9, 0.4],   # wrong third slot, low confidence
-        [1.0, 0.95, 0.9],
-        [1.0, 0.3, 0.3],   # wrong second slot, low confidence
-        [1.0, 0.9, 0.9],
-        [1.0, 0.9, 0.9],
-    ])
+    probs = np.array(
+        [
+            [1.0, 0.9, 0.9],
+            [1.0, 0.9, 0.4],  # wrong third slot, low confidence
+            [1.0, 0.95, 0.9],
+            [1.0, 0.3, 0.3],  # wrong second slot, low confidence
+            [1.0, 0.9, 0.9],
+            [1.0, 0.9, 0.9],
+        ]
+    )
     out = variable_length_forecast(forecasts, probs, actions, episode, thresholds=(0.0, 0.5), horizons=(1, 2, 3))
     assert out["retention"][0.0] == {1: 1.0, 2: 1.0, 3: 1.0}
     # tau = 0: h = 2 over starts 0..4 -> step 3 wrong -> 4/5; h = 3 over starts 0..3 -> steps 0, 2 right

@@ -3,15 +3,12 @@
 These use a small Transformer (the paper's architecture with fewer/narrower layers) so the
 suite stays fast on two CPU cores; the end-to-end test runs the paper configuration."""
 
-
 import math
 
 import numpy as np
 import pytest
 import torch
 from test_probes_dataset import _forl_cycle_policy
-from forl_ma.testing.scripted_policies import cycle_policy, iid_policy
-from forl_ma.testing.toy_envs import ClockEnv
 
 from forl_ma.probes.dataset import ActionSpec, AgentTrajectories
 from forl_ma.probes.recording import record_dataset
@@ -19,6 +16,8 @@ from forl_ma.probes.report import ProbeConfig, format_table, probe_dataset
 from forl_ma.probes.sap import SAP
 from forl_ma.probes.transformer import TransformerConfig
 from forl_ma.probes.wmu import WMU, wmu_supported
+from forl_ma.testing.scripted_policies import cycle_policy, iid_policy
+from forl_ma.testing.toy_envs import ClockEnv
 
 torch.set_num_threads(1)
 
@@ -98,8 +97,9 @@ def test_sap_bad_inputs():
     with pytest.raises(RuntimeError, match="before fit"):
         sap.predict(d)
     sap.fit(d, d)
-    other = AgentTrajectories(obs=np.zeros((20, 5), np.float32), actions=np.zeros(20, int),
-                              episode=np.zeros(20, int), t=np.arange(20))
+    other = AgentTrajectories(
+        obs=np.zeros((20, 5), np.float32), actions=np.zeros(20, int), episode=np.zeros(20, int), t=np.arange(20)
+    )
     with pytest.raises(ValueError, match="observation dimension 5 does not match"):
         sap.evaluate(other)
     with pytest.raises(ValueError, match="exceeds the trained horizon"):
@@ -147,7 +147,7 @@ def _linear_system(N, seed, T=40):
     R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
     K = np.array([[0.2, -0.1]])
     obs, act = [], []
-    for e in range(N // T):
+    for _ in range(N // T):
         s = rng.standard_normal(2)
         for _ in range(T):
             a = K @ s
@@ -155,8 +155,12 @@ def _linear_system(N, seed, T=40):
             act.append(a)
             s = R @ s + 0.5 * np.array([a[0], 0.0])
     n = len(obs)
-    return AgentTrajectories(obs=np.asarray(obs, np.float32), actions=np.asarray(act, np.float32),
-                             episode=np.arange(n) // T, t=np.arange(n) % T), K
+    return AgentTrajectories(
+        obs=np.asarray(obs, np.float32),
+        actions=np.asarray(act, np.float32),
+        episode=np.arange(n) // T,
+        t=np.arange(n) % T,
+    ), K
 
 
 def test_continuous_actions_sap_and_wmu_err_seq():
@@ -164,8 +168,8 @@ def test_continuous_actions_sap_and_wmu_err_seq():
     va, _ = _linear_system(400, 1)
     te, _ = _linear_system(400, 2)
     spec = ActionSpec("continuous", dim=1, low=(-5.0,), high=(5.0,))
-    from forl_ma.probes.policies import CallablePolicy
     from forl_ma.probes.metrics import err_seq, future_windows, valid_starts
+    from forl_ma.probes.policies import CallablePolicy
 
     pol = CallablePolicy(lambda o: o @ K.T, probs_fn=lambda o: o @ K.T, batched=True, continuous=True)
     st = valid_starts(te.episode, 3)

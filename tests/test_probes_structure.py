@@ -1,27 +1,30 @@
 """Lipschitz proxy Q on policies with known constants; nearest-neighbour state-visitation test."""
 
-
 import math
 
 import numpy as np
 import pytest
 import torch
-from forl_ma.testing.scripted_policies import iid_policy, linear_gaussian_policy, linear_softmax_policy
 
 from forl_ma.probes.dataset import ActionSpec, AgentTrajectories
 from forl_ma.probes.lipschitz import lipschitz_proxy
 from forl_ma.probes.policies import CallablePolicy
 from forl_ma.probes.state_visitation import nearest_neighbours, state_visitation_test
 from forl_ma.probes.transformer import TransformerConfig
+from forl_ma.testing.scripted_policies import iid_policy, linear_gaussian_policy, linear_softmax_policy
 
 torch.set_num_threads(1)
 
 
 def _traj(obs, actions=None, **kw):
     N = len(obs)
-    return AgentTrajectories(obs=np.asarray(obs, np.float32),
-                             actions=np.zeros(N, int) if actions is None else actions,
-                             episode=np.zeros(N, int), t=np.arange(N), **kw)
+    return AgentTrajectories(
+        obs=np.asarray(obs, np.float32),
+        actions=np.zeros(N, int) if actions is None else actions,
+        episode=np.zeros(N, int),
+        t=np.arange(N),
+        **kw,
+    )
 
 
 def test_q_linear_gaussian_mean_equals_its_gain():
@@ -52,8 +55,7 @@ def test_q_perturbs_only_the_env_part_of_a_forl_observation():
     obs = rng.standard_normal((500, 2))
     fb = rng.uniform(size=(500, 4))
     data = _traj(obs, policy_obs=np.concatenate([obs, fb], 1).astype(np.float32))
-    only_feedback = CallablePolicy(lambda o: np.zeros(len(o), int), probs_fn=lambda o: np.tanh(o[:, 2:]),
-                                   batched=True)
+    only_feedback = CallablePolicy(lambda o: np.zeros(len(o), int), probs_fn=lambda o: np.tanh(o[:, 2:]), batched=True)
     assert lipschitz_proxy(only_feedback, data, n_samples=200)["Q"] == pytest.approx(0.0, abs=1e-12)
 
 
@@ -92,8 +94,12 @@ def _two_region_agent(n_eps, seed, T=20):
         obs.append(o)
         act.append(a)
     N = n_eps * T
-    return AgentTrajectories(obs=np.concatenate(obs).astype(np.float32), actions=np.concatenate(act),
-                             episode=np.arange(N) // T, t=np.arange(N) % T)
+    return AgentTrajectories(
+        obs=np.concatenate(obs).astype(np.float32),
+        actions=np.concatenate(act),
+        episode=np.arange(N) // T,
+        t=np.arange(N) % T,
+    )
 
 
 def test_state_visitation_matched_subset_picks_the_visited_region():

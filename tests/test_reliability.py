@@ -26,8 +26,8 @@ import torch as th
 from forl_ma.cli import main as cli_main
 from forl_ma.runs import run_folder
 from forl_ma.runs.checkpoint import UntrustedPickleError, load_sb3_zip
-from forl_ma.runs.run_folder import CheckpointWriteError, RunFolder, RunLockedError, latest_checkpoint, status
 from forl_ma.runs.config import RunConfig
+from forl_ma.runs.run_folder import CheckpointWriteError, RunFolder, RunLockedError, latest_checkpoint, status
 from forl_ma.runs.training import load_run, resume, train
 from tests.configs import run_config
 
@@ -69,7 +69,7 @@ def test_the_crafted_zip_does_run_code_when_trusted(tmp_path):
     from stable_baselines3 import PPO
 
     marker = tmp_path / "marker"
-    with pytest.raises(Exception):
+    with pytest.raises(Exception):  # noqa: B017 (whatever SB3 raises after the payload ran)
         load_sb3_zip(_evil_zip(tmp_path / "m.zip", marker), PPO, trust_pickle=True)
     assert marker.exists()
 
@@ -85,8 +85,20 @@ def test_no_load_path_unpickles_a_crafted_checkpoint(tmp_path, capsys):
     commands = {
         "evaluate": ["evaluate", str(run), "--episodes", "1"],
         "probe run": ["probe", str(run), "--train", "50", "--val", "20", "--test", "20", "--out", str(tmp_path / "p1")],
-        "probe zip": ["probe", str(run / "model.zip"), "--env", "lunarlander_v0", "--train", "50", "--val", "20",
-                      "--test", "20", "--out", str(tmp_path / "p2")],
+        "probe zip": [
+            "probe",
+            str(run / "model.zip"),
+            "--env",
+            "lunarlander_v0",
+            "--train",
+            "50",
+            "--val",
+            "20",
+            "--test",
+            "20",
+            "--out",
+            str(tmp_path / "p2"),
+        ],
         "finetune": ["finetune", str(run), "--timesteps", "256", "--out", str(tmp_path / "ft")],
         "demo": ["demo", "--checkpoints", str(demo_src), "--episodes", "1", "--out", str(tmp_path / "demo")],
     }
@@ -143,10 +155,23 @@ def _learning(rows: list[dict]) -> list[dict]:
 
 def test_sigkill_mid_training_then_resume(tmp_path):
     out = tmp_path / "killed"
-    argv = ["train", "--method", "ppo", "--timesteps", "3072", "--checkpoint-every", "512", "--seed", "3",
-            *CLI_TINY, "--out", str(out)]
-    proc = subprocess.Popen([sys.executable, "-m", "forl_ma.cli", *argv], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    argv = [
+        "train",
+        "--method",
+        "ppo",
+        "--timesteps",
+        "3072",
+        "--checkpoint-every",
+        "512",
+        "--seed",
+        "3",
+        *CLI_TINY,
+        "--out",
+        str(out),
+    ]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "forl_ma.cli", *argv], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
         ckpt = latest_checkpoint(out) if out.exists() else None
@@ -167,8 +192,12 @@ def test_sigkill_mid_training_then_resume(tmp_path):
     assert [r["timesteps"] for r in rows] == list(range(256, 3072 + 1, 256))  # contiguous, no repeats
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
     # the same run uninterrupted: same steps and config; identical learning up to the checkpoint
-    ref = train(run_config(method="ppo", timesteps=3072, seed=3, **{**TINY, "net_arch": [256, 256]}), tmp_path / "ref",
-                print_every_s=None, checkpoint_every=512)
+    ref = train(
+        run_config(method="ppo", timesteps=3072, seed=3, **{**TINY, "net_arch": [256, 256]}),
+        tmp_path / "ref",
+        print_every_s=None,
+        checkpoint_every=512,
+    )
     assert json.loads((ref / "config.json").read_text()) == json.loads((out / "config.json").read_text())
     assert json.loads((ref / "run.json").read_text())["timesteps"] == 3072
     n = step // 256
@@ -214,8 +243,23 @@ def test_resume_from_a_checkpoint_is_deterministic_and_keeps_its_state(tmp_path,
 
 def test_two_writers_into_one_folder(tmp_path):
     out = tmp_path / "shared"
-    proc = subprocess.Popen([sys.executable, "-m", "forl_ma.cli", "train", "--method", "ppo", "--timesteps", "10000000",
-                             *CLI_TINY, "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "forl_ma.cli",
+            "train",
+            "--method",
+            "ppo",
+            "--timesteps",
+            "10000000",
+            *CLI_TINY,
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.time() + 120
         while time.time() < deadline and not (out / "metrics.json").exists():
@@ -294,7 +338,9 @@ def test_disk_full_while_saving_keeps_the_last_good_checkpoint(small_disk, monke
     every = 10**6 if fill_before_save == 1 else 512
     with pytest.raises(CheckpointWriteError, match="No space left on device") as err:
         train(cfg, out, print_every_s=None, checkpoint_every=every)
-    assert ("no checkpoint is kept" if fill_before_save == 1 else "last good checkpoint (step 512) is kept") in str(err.value)
+    assert ("no checkpoint is kept" if fill_before_save == 1 else "last good checkpoint (step 512) is kept") in str(
+        err.value
+    )
     assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]
     monkeypatch.setattr(RunFolder, "save", original)
     (small_disk / "filler").unlink()
@@ -367,8 +413,23 @@ def test_demo_train_never_deletes_user_files(tmp_path):
     mine = tmp_path / "demo" / "runs" / "ppo"
     mine.mkdir(parents=True)
     (mine / "thesis.tex").write_text("years of work")
-    assert cli_main(["demo", "--train", "--timesteps", "64", "--ft-timesteps", "64", "--episodes", "1",
-                     "--out", str(tmp_path / "demo")]) == 2
+    assert (
+        cli_main(
+            [
+                "demo",
+                "--train",
+                "--timesteps",
+                "64",
+                "--ft-timesteps",
+                "64",
+                "--episodes",
+                "1",
+                "--out",
+                str(tmp_path / "demo"),
+            ]
+        )
+        == 2
+    )
     assert (mine / "thesis.tex").read_text() == "years of work"
 
 
@@ -379,8 +440,12 @@ def test_probe_datasets_are_keyed_by_content_not_folder_name(tmp_path):
     from forl_ma.probes.loading import load_target
     from forl_ma.probes.pipeline import dataset_for, target_key
 
-    a = train(run_config(method="rc", horizon=2, timesteps=256, seed=0, **TINY), tmp_path / "a" / "run", print_every_s=None)
-    b = train(run_config(method="rc", horizon=2, timesteps=256, seed=1, **TINY), tmp_path / "b" / "run", print_every_s=None)
+    a = train(
+        run_config(method="rc", horizon=2, timesteps=256, seed=0, **TINY), tmp_path / "a" / "run", print_every_s=None
+    )
+    b = train(
+        run_config(method="rc", horizon=2, timesteps=256, seed=1, **TINY), tmp_path / "b" / "run", print_every_s=None
+    )
     shutil.copytree(a, tmp_path / "copy")
     ta, tb, tc = (load_target(str(p)) for p in (a, b, tmp_path / "copy"))
     assert ta.label == tb.label == "run"
@@ -390,7 +455,8 @@ def test_probe_datasets_are_keyed_by_content_not_folder_name(tmp_path):
     ds_a = dataset_for(ta, 40, 20, 20, dataset_dir=shared, progress=False)
     ds_b = dataset_for(tb, 40, 20, 20, dataset_dir=shared, progress=False)  # not a's data under b's name
     assert ds_b.meta["target_key"] == target_key(tb) != ds_a.meta["target_key"]
-    assert not np.array_equal(ds_a.get("train", ta.env.possible_agents[0]).actions,
-                              ds_b.get("train", tb.env.possible_agents[0]).actions)
+    assert not np.array_equal(
+        ds_a.get("train", ta.env.possible_agents[0]).actions, ds_b.get("train", tb.env.possible_agents[0]).actions
+    )
     for t in (ta, tb, tc):
         t.env.close()

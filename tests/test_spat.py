@@ -106,8 +106,7 @@ def test_transition_spanning_decisions():
     # yellow 3 + all-red 2 > step 3: from t=0 (green 0 before), actions [1, 1, 1]:
     # yellow [0,3) yyrr, all-red [3,5) rrrr, green 1 [5,9)
     prog = SignalProgram(("GGrr", "rrGG"), yellow=3.0, all_red=2.0, step_length=3.0)
-    assert forecast_segments(prog, [1, 1, 1], 0.0, 0) == [
-        (0.0, 3.0, "yyrr"), (3.0, 5.0, "rrrr"), (5.0, 9.0, "rrGG")]
+    assert forecast_segments(prog, [1, 1, 1], 0.0, 0) == [(0.0, 3.0, "yyrr"), (3.0, 5.0, "rrrr"), (5.0, 9.0, "rrGG")]
     # an action other than the target during the transition is read as the target (env mask)
     assert forecast_segments(prog, [1, 0, 1], 0.0, 0) == forecast_segments(prog, [1, 1, 1], 0.0, 0)
     # the next forecast, at t=3, with the decisions before it (0 at -3, kept; 1 at 0): the

@@ -90,11 +90,11 @@ def test_forecast_mid_run_with_decision_history_matches(delta_t, yellow, all_red
         applied: list[int] = []
         shown = run_env(ts, actions, applied)
         k = int(rng.integers(depth, 8))
-        history = tuple(applied[k - depth:k])
+        history = tuple(applied[k - depth : k])
         start = float(k * delta_t)
         segs = forecast_segments(prog, actions[k:], start, history)
         got = per_second(segs, start, (len(actions) - k) * delta_t)
-        assert got == shown[k * delta_t:], (actions, k)
+        assert got == shown[k * delta_t :], (actions, k)
 
 
 def test_sumo_shows_what_the_shared_rules_and_spat_predict():
@@ -122,7 +122,11 @@ def test_sumo_shows_what_the_shared_rules_and_spat_predict():
     prog = SignalProgram(sig.green_phases, sig.yellow_time, sig.all_red_time, sig.delta_t, sig.link_lanes)
     assert per_second(forecast_segments(prog, applied, 0.0, 0), 0.0, 90) == shown
     k = 11  # a forecast issued at t = 33 s, knowing the two decisions before it
-    tl = forecast_timeline(Forecast("A0", 3.0 * k, 3.0, np.asarray(applied[k:k + 5])), prog,
-                           now=3.0 * k, previous_action=tuple(applied[k - 2:k]))
-    expected = np.stack([state_green(st) for st in shown[3 * k:3 * k + 15]], axis=1)
+    tl = forecast_timeline(
+        Forecast("A0", 3.0 * k, 3.0, np.asarray(applied[k : k + 5])),
+        prog,
+        now=3.0 * k,
+        previous_action=tuple(applied[k - 2 : k]),
+    )
+    expected = np.stack([state_green(st) for st in shown[3 * k : 3 * k + 15]], axis=1)
     np.testing.assert_array_equal(tl.links, expected)

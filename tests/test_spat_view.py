@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from forl_ma.channels import Channel, Forecast, Latency
-from forl_ma.glosa.spat import SignalProgram
-from forl_ma.glosa.signal_view import SignalView
 from forl_ma.glosa import advisory
+from forl_ma.glosa.signal_view import SignalView
+from forl_ma.glosa.spat import SignalProgram
 
 P1 = SignalProgram(("GGrr", "rrGG"), yellow=2.0, all_red=0.0, step_length=3.0)
 KW = dict(v_min=5.0, v_max=15.0, a_max=2.0, horizon=30.0)

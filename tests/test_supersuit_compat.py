@@ -5,12 +5,12 @@ own ParallelVecEnv has none of them."""
 import numpy as np
 import pytest
 
-ss = pytest.importorskip("supersuit")
-
 from forl_ma.agents.forl_ppo import FoRLPPO
 from forl_ma.envs import lunarlander_v0
 from forl_ma.forl import FoRLWrapper
 from forl_ma.testing.toy_envs import ToyEnv
+
+ss = pytest.importorskip("supersuit")
 
 
 def test_forl_wrapped_env_trains_through_supersuit_vec_env():
@@ -24,8 +24,12 @@ def test_forl_wrapped_env_trains_through_supersuit_vec_env():
 
 
 def test_supersuit_limits_stated_in_the_readme():
-    venv = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(ToyEnv(length=2, agents=("d0", "d1"))), 1,
-                                 num_cpus=0, base_class="stable_baselines3")
+    venv = ss.concat_vec_envs_v1(
+        ss.pettingzoo_env_to_vec_env_v1(ToyEnv(length=2, agents=("d0", "d1"))),
+        1,
+        num_cpus=0,
+        base_class="stable_baselines3",
+    )
     with pytest.raises(AttributeError, match="seed"):
         venv.seed(0)
     venv.reset()

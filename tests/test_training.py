@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 import torch as th
 
-from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
+from forl_ma.cli import main as cli_main
 from forl_ma.runs.config import ConfigError
+from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.runs.training import build_vec_env, load_run, train
 from tests.configs import run_config
-from forl_ma.cli import main as cli_main
 
 TINY = dict(n_envs=2, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=2))
 
@@ -76,7 +76,9 @@ def test_lc_update_teaches_forecast_heads_the_executed_actions(algo_cls):
     for lam in (0.0, 2.0):
         venv = build_vec_env(run_config(method="rc", horizon=2, n_envs=2))
         extra = dict(batch_size=64, n_epochs=4) if algo_cls is FoRLPPO else {}
-        model = algo_cls("MlpPolicy", venv, horizon=2, lam=lam, seed=0, n_steps=64, ent_coef=0.0, learning_rate=3e-3, **extra)
+        model = algo_cls(
+            "MlpPolicy", venv, horizon=2, lam=lam, seed=0, n_steps=64, ent_coef=0.0, learning_rate=3e-3, **extra
+        )
         model._setup_learn(64)
         buf = model.rollout_buffer
         rng = np.random.default_rng(0)
@@ -123,17 +125,26 @@ def test_entropy_bonus_covers_the_chosen_heads(heads):
 
 
 def test_a2c_variant_runs_on_the_same_code_path(tmp_path):
-    cfg = run_config(method="rc+lc", algo="a2c", horizon=2, kappa=0.1, lam=0.5, timesteps=200, n_envs=2,
-                      algo_kwargs=dict(n_steps=20))
+    cfg = run_config(
+        method="rc+lc", algo="a2c", horizon=2, kappa=0.1, lam=0.5, timesteps=200, n_envs=2, algo_kwargs=dict(n_steps=20)
+    )
     run = train(cfg, tmp_path / "a2c", print_every_s=None)
     _, model = load_run(run)
     assert isinstance(model, FoRLA2C)
 
 
 def test_continuous_highway_forl_training_smoke(tmp_path):
-    cfg = run_config(env="highway_v0", env_kwargs={"continuous": True, "config": {"duration": 4}}, method="rc+lc",
-                      horizon=2, kappa=0.1, lam=0.5, timesteps=64, n_envs=2,
-                      algo_kwargs=dict(n_steps=32, batch_size=32, n_epochs=1))
+    cfg = run_config(
+        env="highway_v0",
+        env_kwargs={"continuous": True, "config": {"duration": 4}},
+        method="rc+lc",
+        horizon=2,
+        kappa=0.1,
+        lam=0.5,
+        timesteps=64,
+        n_envs=2,
+        algo_kwargs=dict(n_steps=32, batch_size=32, n_epochs=1),
+    )
     run = train(cfg, tmp_path / "hw", print_every_s=None)
     config, model = load_run(run)
     res = evaluate_policy(model, config.env, episodes=1)
@@ -158,8 +169,25 @@ def test_interrupted_run_leaves_complete_files(tmp_path, monkeypatch):
 
 def test_cli_train_then_evaluate(tmp_path, capsys):
     out = tmp_path / "cli"
-    rc = cli_main(["train", "--method", "rc", "-L", "3", "--kappa", "0.2", "--timesteps", "256", "--n-envs", "2",
-                   "--algo-kwargs", '{"n_steps": 128, "batch_size": 64, "n_epochs": 1}', "--out", str(out)])
+    rc = cli_main(
+        [
+            "train",
+            "--method",
+            "rc",
+            "-L",
+            "3",
+            "--kappa",
+            "0.2",
+            "--timesteps",
+            "256",
+            "--n-envs",
+            "2",
+            "--algo-kwargs",
+            '{"n_steps": 128, "batch_size": 64, "n_epochs": 1}',
+            "--out",
+            str(out),
+        ]
+    )
     assert rc == 0
     rc = cli_main(["evaluate", str(out), "--episodes", "2"])
     assert rc == 0
@@ -174,8 +202,26 @@ def test_cli_train_then_evaluate(tmp_path, capsys):
 
 def test_cli_finetune_continues_from_a_run(tmp_path):
     base = tmp_path / "base"
-    assert cli_main(["train", "--method", "rc", "-L", "2", "--timesteps", "128", "--n-envs", "2",
-                     "--algo-kwargs", '{"n_steps": 64, "batch_size": 64, "n_epochs": 1}', "--out", str(base)]) == 0
+    assert (
+        cli_main(
+            [
+                "train",
+                "--method",
+                "rc",
+                "-L",
+                "2",
+                "--timesteps",
+                "128",
+                "--n-envs",
+                "2",
+                "--algo-kwargs",
+                '{"n_steps": 64, "batch_size": 64, "n_epochs": 1}',
+                "--out",
+                str(base),
+            ]
+        )
+        == 0
+    )
     ft = tmp_path / "ft"
     assert cli_main(["finetune", str(base), "--timesteps", "128", "--out", str(ft)]) == 0
     cfg = json.loads((ft / "config.json").read_text())
@@ -192,7 +238,9 @@ def test_evaluation_publishes_policy_probabilities_of_announced_actions(tmp_path
     from forl_ma.forl import FoRLWrapper
     from forl_ma.probes.policies import SB3Policy
 
-    cfg = run_config(method="rc", horizon=3, timesteps=128, n_envs=1, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=1))
+    cfg = run_config(
+        method="rc", horizon=3, timesteps=128, n_envs=1, algo_kwargs=dict(n_steps=128, batch_size=64, n_epochs=1)
+    )
     run = train(cfg, tmp_path / "p", print_every_s=None)
     _, model = load_run(run)
     published = []
@@ -237,16 +285,23 @@ def test_evaluate_policy_runs_scripted_controllers_with_their_infos():
 def test_finetune_overrides_forl_weights_but_not_spaces(tmp_path):
     from forl_ma.runs.training import finetune
 
-    base = train(run_config(method="rc+lc", horizon=2, kappa=0.05, lam=0.5, timesteps=128, **TINY), tmp_path / "b",
-                 print_every_s=None)
+    base = train(
+        run_config(method="rc+lc", horizon=2, kappa=0.05, lam=0.5, timesteps=128, **TINY),
+        tmp_path / "b",
+        print_every_s=None,
+    )
     ft = finetune(base, tmp_path / "f", 128, overrides={"kappa": 0.2, "lam": 1.0}, print_every_s=None)
     cfg, model = load_run(ft)
     assert (cfg.forecast.kappa, cfg.loss.lam, model.lam) == (0.2, 1.0, 1.0)
     with pytest.raises(ValueError, match="horizon"):
         finetune(base, tmp_path / "g", 128, overrides={"horizon": 3})
     with pytest.raises(ConfigError, match="κ = 0"):  # an lc run keeps κ = 0
-        finetune(train(run_config(method="lc", horizon=2, timesteps=128, **TINY), tmp_path / "lc",
-                       print_every_s=None), tmp_path / "h", 128, overrides={"kappa": 0.2})
+        finetune(
+            train(run_config(method="lc", horizon=2, timesteps=128, **TINY), tmp_path / "lc", print_every_s=None),
+            tmp_path / "h",
+            128,
+            overrides={"kappa": 0.2},
+        )
     assert not (tmp_path / "g").exists()
 
 
@@ -258,9 +313,26 @@ def test_sigterm_during_training_closes_the_run_folder(tmp_path):
     import time
 
     out = tmp_path / "term"
-    proc = subprocess.Popen([sys.executable, "-m", "forl_ma.cli", "train", "--method", "rc", "-L", "2",
-                             "--timesteps", "10000000", "--n-envs", "1", "--out", str(out)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "forl_ma.cli",
+            "train",
+            "--method",
+            "rc",
+            "-L",
+            "2",
+            "--timesteps",
+            "10000000",
+            "--n-envs",
+            "1",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     deadline = time.time() + 120
     while not (out / "metrics.json").exists() and time.time() < deadline:  # training has started
         time.sleep(0.5)

@@ -38,8 +38,12 @@ def test_aec_api(name):
 
 
 def test_module_conventions():
-    for mod, name in [(intersection_v0, "intersection_v0"), (arterial_v0, "arterial_v0"),
-                      (grid_v0, "grid_v0"), (tsc_v0, "tsc_v0")]:
+    for mod, name in [
+        (intersection_v0, "intersection_v0"),
+        (arterial_v0, "arterial_v0"),
+        (grid_v0, "grid_v0"),
+        (tsc_v0, "tsc_v0"),
+    ]:
         assert mod.metadata["name"] == name
         assert mod.metadata["is_parallelizable"] is True
         assert "human" in mod.metadata["render_modes"]

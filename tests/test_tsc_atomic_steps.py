@@ -16,8 +16,10 @@ MIN_GREEN = 6
 
 
 def _lights(env):
-    return {a: (s.green, s.in_transition, s.green_since, env.conn.trafficlight.getRedYellowGreenState(a))
-            for a, s in env.signals.items()}
+    return {
+        a: (s.green, s.in_transition, s.green_since, env.conn.trafficlight.getRedYellowGreenState(a))
+        for a, s in env.signals.items()
+    }
 
 
 def _run(module, bad_actions):

@@ -41,18 +41,21 @@ def test_config_is_frozen_picklable_and_the_env_builds_it_from_keywords():
         env.close()
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(reward_scale=math.nan), r"reward_scale must be finite"),
-    (dict(reward_weights={"waiting": math.inf}), r"reward_weights.waiting must be finite"),
-    (dict(obs_distance_m=math.nan), r"obs_distance_m must be finite"),
-    (dict(time_to_teleport=-math.inf), r"time_to_teleport must be finite"),
-    (dict(demand={"e": math.nan}), r"demand.e must be finite"),
-    (dict(episode_seconds=0), r"episode_seconds must be a positive integer"),
-    (dict(warmup_seconds=1.5), r"warmup_seconds"),
-    (dict(co2="some"), r"co2 must be one of"),
-    (dict(sumo_programs={"A0": "smart"}), r"sumo_programs\['A0'\] must be one of"),
-    (dict(emissions_device=True, vehicle_records=False), r"needs vehicle_records"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(reward_scale=math.nan), r"reward_scale must be finite"),
+        (dict(reward_weights={"waiting": math.inf}), r"reward_weights.waiting must be finite"),
+        (dict(obs_distance_m=math.nan), r"obs_distance_m must be finite"),
+        (dict(time_to_teleport=-math.inf), r"time_to_teleport must be finite"),
+        (dict(demand={"e": math.nan}), r"demand.e must be finite"),
+        (dict(episode_seconds=0), r"episode_seconds must be a positive integer"),
+        (dict(warmup_seconds=1.5), r"warmup_seconds"),
+        (dict(co2="some"), r"co2 must be one of"),
+        (dict(sumo_programs={"A0": "smart"}), r"sumo_programs\['A0'\] must be one of"),
+        (dict(emissions_device=True, vehicle_records=False), r"needs vehicle_records"),
+    ],
+)
 def test_bad_settings_rejected_before_anything_runs(kwargs, match):
     with pytest.raises(ValueError, match=match):
         TrafficConfig(net_file=NET, route_file=ROU, **kwargs)
@@ -65,6 +68,7 @@ def test_unknown_keyword_and_config_plus_keywords_are_errors():
         intersection_v0.parallel_env(nosuch=1)
     cfg = TrafficConfig(net_file=NET, route_file=ROU)
     from forl_ma.envs.tsc import TSCParallelEnv
+
     with pytest.raises(TypeError, match="not both"):
         TSCParallelEnv(config=cfg, delta_t=5)
 
@@ -103,13 +107,15 @@ def test_named_reward_drives_the_env():
 
 
 def test_generated_files_are_xml_and_the_command_line_uses_them():
-    env = intersection_v0.parallel_env(demand=300, sumo_programs={"A0": "actuated"}, episode_seconds=30,
-                                       sumo_args=["--step-length", "1"])
+    env = intersection_v0.parallel_env(
+        demand=300, sumo_programs={"A0": "actuated"}, episode_seconds=30, sumo_args=["--step-length", "1"]
+    )
     try:
         routes = ET.parse(env.route_file).getroot()
         assert routes.tag == "routes" and routes.find("vType").get("id") == "car"
         assert {f.get("probability") for f in routes.iter("flow")} and all(
-            float(f.get("end")) <= 30 for f in routes.iter("flow"))
+            float(f.get("end")) <= 30 for f in routes.iter("flow")
+        )
         add = env.files.additional_files[-1]
         logic = ET.parse(add).getroot().find("tlLogic")
         assert logic.get("programID") == ACTUATED_PROGRAM_ID and logic.get("type") == "actuated"

@@ -4,8 +4,13 @@ import numpy as np
 import pytest
 
 from forl_ma.envs import grid_v0, intersection_v0
-from forl_ma.envs.tsc.controllers import (ActuatedController, FixedTimeController, GreedyQueueController,
-                                          MaxPressureController, make_controllers)
+from forl_ma.envs.tsc.controllers import (
+    ActuatedController,
+    FixedTimeController,
+    GreedyQueueController,
+    MaxPressureController,
+    make_controllers,
+)
 
 
 def run_episode(env, controllers):
@@ -75,8 +80,13 @@ def test_max_pressure_by_hand():
         left_lanes = list(sig.phase_priority_lanes[3])  # E-W protected left lanes
         assert left_lanes and set(left_lanes) <= set(sig.phase_lanes[2])  # permissive in phase 2
         n_in[left_lanes] = 5  # only E-W left-turn lanes are loaded
-        info = {"incoming_vehicles": n_in, "outgoing_vehicles": n_out, "green_phase": 0,
-                "action_mask": np.ones(4, dtype=np.int8), "incoming_halting": n_in}
+        info = {
+            "incoming_vehicles": n_in,
+            "outgoing_vehicles": n_out,
+            "green_phase": 0,
+            "action_mask": np.ones(4, dtype=np.int8),
+            "incoming_halting": n_in,
+        }
         scores = mp.scores(info)
         assert scores[3] == scores.max() > 0 and scores[0] == 0
         # phase 2 also serves the E-W lefts (permissive): tie with 3 goes to the first argmax

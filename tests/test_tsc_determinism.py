@@ -23,8 +23,13 @@ print(h.hexdigest())
 
 
 def run(module: str, seed: int) -> str:
-    out = subprocess.run([sys.executable, "-c", SCRIPT.format(module=module), str(seed)],
-                         capture_output=True, text=True, timeout=120, check=True)
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT.format(module=module), str(seed)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
     return out.stdout.strip().splitlines()[-1]
 
 
@@ -43,6 +48,7 @@ def test_reset_without_seed_advances_and_reset_with_seed_repeats():
 
     env = intersection_v0.parallel_env(episode_seconds=60, seed=7)
     try:
+
         def rollout(seed=None):
             obs, _ = env.reset(seed=seed)
             total = 0.0
@@ -50,6 +56,7 @@ def test_reset_without_seed_advances_and_reset_with_seed_repeats():
                 obs, rew, _, _, _ = env.step({"A0": 0})
                 total += rew["A0"]
             return total
+
         first = rollout()  # seed 7
         second = rollout()  # seed 8
         again = rollout(seed=7)

@@ -7,10 +7,10 @@ import time
 
 import libsumo
 import pytest
+from test_tsc_helpers import SINGLE_ROU, pid_alive
 
 from forl_ma.envs import intersection_v0, tsc_v0
 from forl_ma.envs.tsc import NetworkError, SimulationError
-from test_tsc_helpers import SINGLE_ROU, pid_alive
 
 
 def test_missing_net_file(tmp_path):
@@ -29,8 +29,19 @@ def test_network_without_traffic_lights(tmp_path):
     from sumo import SUMO_HOME
 
     net = tmp_path / "plain.net.xml"
-    subprocess.run([os.path.join(SUMO_HOME, "bin", "netgenerate"), "--grid", "--grid.number", "2",
-                    "--no-warnings", "-o", str(net)], check=True, capture_output=True)
+    subprocess.run(
+        [
+            os.path.join(SUMO_HOME, "bin", "netgenerate"),
+            "--grid",
+            "--grid.number",
+            "2",
+            "--no-warnings",
+            "-o",
+            str(net),
+        ],
+        check=True,
+        capture_output=True,
+    )
     with pytest.raises(NetworkError, match="no traffic lights"):
         tsc_v0.parallel_env(net_file=str(net), route_file=SINGLE_ROU)
 

@@ -17,10 +17,16 @@ QUEUE_ROUTES = """<routes>
 def measurement(accels, waiting, co2_mg):
     n = len(accels)
     return SignalMeasurement(
-        now=3.0, vehicle_lane=np.zeros(n, dtype=np.intp), vehicle_distance=np.zeros(n),
-        vehicle_accel=np.asarray(accels, dtype=float), halting=np.zeros(1), vehicles=np.zeros(1),
-        outgoing_vehicles=np.zeros(1), waiting_veh_s=np.asarray(waiting, dtype=float),
-        co2_mg=np.asarray(co2_mg, dtype=float), seconds=3,
+        now=3.0,
+        vehicle_lane=np.zeros(n, dtype=np.intp),
+        vehicle_distance=np.zeros(n),
+        vehicle_accel=np.asarray(accels, dtype=float),
+        halting=np.zeros(1),
+        vehicles=np.zeros(1),
+        outgoing_vehicles=np.zeros(1),
+        waiting_veh_s=np.asarray(waiting, dtype=float),
+        co2_mg=np.asarray(co2_mg, dtype=float),
+        seconds=3,
     )
 
 
@@ -39,11 +45,14 @@ def test_queue_at_red_light_counts_every_waiting_vehicle_second(tmp_path):
     """5 cars from the north held at red: waiting term = -5 veh x 3 s per decision."""
     cars = "\n    ".join(
         f'<vehicle id="c{i}" type="car" depart="{i}" departLane="best" departSpeed="max">'
-        f'<route edges="top0A0 top0A0.200.00 A0bottom0"/></vehicle>' for i in range(5))
+        f'<route edges="top0A0 top0A0.200.00 A0bottom0"/></vehicle>'
+        for i in range(5)
+    )
     rou = tmp_path / "queue.rou.xml"
     rou.write_text(QUEUE_ROUTES.format(vehicles=cars))
-    env = tsc_v0.parallel_env(net_file=intersection_v0.NET_FILE, route_file=str(rou),
-                              episode_seconds=120, yellow_time=3)
+    env = tsc_v0.parallel_env(
+        net_file=intersection_v0.NET_FILE, route_file=str(rou), episode_seconds=120, yellow_time=3
+    )
     try:
         env.reset(seed=0)
         sig = env.signals["A0"]
@@ -63,7 +72,7 @@ def test_queue_at_red_light_counts_every_waiting_vehicle_second(tmp_path):
         assert terms["co2"] < 0.0  # idling engines emit
         assert rew["A0"] == pytest.approx(weighted_reward(terms))
         # occupancy: the north lanes' first cells are occupied, nothing elsewhere
-        cells = obs["A0"][4 + 2 + 4:].reshape(12, 10)
+        cells = obs["A0"][4 + 2 + 4 :].reshape(12, 10)
         north = [i for i, ln in enumerate(sig.incoming_lanes) if ln.startswith("top0")]
         expected = np.zeros_like(cells)
         for i, ln in enumerate(sig.incoming_lanes):

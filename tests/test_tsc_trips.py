@@ -12,8 +12,9 @@ def test_records_equal_sumo_tripinfo_output(tmp_path):
     """Every vehicle of a 600 s episode, finished or still driving at the end, with the env's
     cyclic actions: same ids, times, waiting, stops, time loss and distance as tripinfo."""
     path = tmp_path / "tripinfo.xml"
-    env = intersection_v0.parallel_env(episode_seconds=600, sumo_args=[
-        "--tripinfo-output", str(path), "--tripinfo-output.write-unfinished", "true"])
+    env = intersection_v0.parallel_env(
+        episode_seconds=600, sumo_args=["--tripinfo-output", str(path), "--tripinfo-output.write-unfinished", "true"]
+    )
     env.reset(seed=3)
     k = 0
     while env.agents:

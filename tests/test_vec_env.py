@@ -28,7 +28,7 @@ def test_slots_are_agents_of_all_copies_and_episode_conventions():
     assert venv.slot_agents == [(0, "d0"), (0, "d1"), (1, "d0"), (1, "d1")]
     obs = venv.reset()
     assert obs.shape == (4, 2)
-    for t in range(3):
+    for _ in range(3):
         obs, rew, dones, infos = venv.step(np.array([0, 1, 2, 0]))
     assert dones.all()
     assert all(i["TimeLimit.truncated"] for i in infos)
@@ -210,11 +210,17 @@ def test_script_without_main_guard_gets_a_clear_error_at_once(tmp_path):
     unguarded, guarded = tmp_path / "unguarded.py", tmp_path / "guarded.py"
     unguarded.write_text(_SCRIPT + "\nrun()\n")
     # the guarded script checks only the guard itself (starting workers costs a fork server)
-    guarded.write_text("from forl_ma.agents.workers import check_main_guard\n"
-                       "if __name__ == '__main__':\n    check_main_guard()\n    print('guard ok')\n")
+    guarded.write_text(
+        "from forl_ma.agents.workers import check_main_guard\n"
+        "if __name__ == '__main__':\n    check_main_guard()\n    print('guard ok')\n"
+    )
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
-    bad = subprocess.run([sys.executable, str(unguarded)], capture_output=True, text=True, env=env, timeout=120, check=False)
+    bad = subprocess.run(
+        [sys.executable, str(unguarded)], capture_output=True, text=True, env=env, timeout=120, check=False
+    )
     assert bad.returncode != 0
     assert "unguarded.py, line" in bad.stderr and 'if __name__ == "__main__":' in bad.stderr
-    good = subprocess.run([sys.executable, str(guarded)], capture_output=True, text=True, env=env, timeout=120, check=False)
+    good = subprocess.run(
+        [sys.executable, str(guarded)], capture_output=True, text=True, env=env, timeout=120, check=False
+    )
     assert good.returncode == 0 and "guard ok" in good.stdout, good.stderr

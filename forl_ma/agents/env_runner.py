@@ -140,7 +140,8 @@ class EnvRunner:
                 spaces_a = (self.env.observation_space(a), self.env.action_space(a))
                 if spaces_a != ref:
                     raise ValueError(
-                        f"parameter sharing (one policy per group) needs identical spaces; in group {g!r} agent {a!r} has "
+                        f"parameter sharing (one policy per group) needs identical spaces; in group {g!r} "
+                        f"agent {a!r} has "
                         f"{spaces_a[0]} / {spaces_a[1]} but {members[0]!r} has {ref[0]} / {ref[1]} "
                         "(use groups='auto' or GroupedVecEnv to give each kind of agent its own policy)"
                     )
@@ -153,7 +154,9 @@ class EnvRunner:
         return {
             "possible_agents": list(self.env.possible_agents),
             "groups": {g: list(m) for g, m in self.groups.items()},
-            "spaces": {g: (self.env.observation_space(m[0]), self.env.action_space(m[0])) for g, m in self.groups.items()},
+            "spaces": {
+                g: (self.env.observation_space(m[0]), self.env.action_space(m[0])) for g, m in self.groups.items()
+            },
             "render_mode": getattr(self.env, "render_mode", None),
         }
 
@@ -172,8 +175,11 @@ class EnvRunner:
     def step(self, actions: Sequence[Sequence[Any]]) -> list[GroupStep]:
         """Step with one action per trained agent (``actions[g][k]`` for group g's k-th agent)."""
         live = set(self.env.agents)
-        joint = {a: partner.act(self._last_obs.get(a), self._last_infos.get(a, {}))
-                 for a, partner in self.partners.items() if a in live}
+        joint = {
+            a: partner.act(self._last_obs.get(a), self._last_infos.get(a, {}))
+            for a, partner in self.partners.items()
+            if a in live
+        }
         for members, acts in zip(self._group_agents, actions):
             for a, act in zip(members, acts):
                 if a in live:

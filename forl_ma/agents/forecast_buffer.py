@@ -35,8 +35,17 @@ class ForecastRolloutBufferSamples(NamedTuple):
 class _ForecastTargets:
     """The forecast-target part shared by both buffers (a mixin before SB3's buffer class)."""
 
-    def __init__(self, buffer_size, observation_space, action_space, device="auto", gae_lambda=1, gamma=0.99,
-                 n_envs=1, horizon: int = 1):
+    def __init__(
+        self,
+        buffer_size,
+        observation_space,
+        action_space,
+        device="auto",
+        gae_lambda=1,
+        gamma=0.99,
+        n_envs=1,
+        horizon: int = 1,
+    ):
         self.horizon = int(horizon)
         self.layout = ActionLayout.from_augmented(action_space, self.horizon)
         super().__init__(buffer_size, observation_space, action_space, device, gae_lambda, gamma, n_envs)

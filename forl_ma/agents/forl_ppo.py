@@ -59,8 +59,10 @@ def infer_horizon(action_space: spaces.Space, horizon: int | None, env_horizon: 
     if isinstance(action_space, spaces.MultiDiscrete):
         L = len(action_space.nvec)
         if horizon is not None and horizon != L:
-            raise ValueError(f"horizon={horizon} disagrees with the env's augmented action space {action_space} "
-                             f"(MultiDiscrete has L={L} slots)")
+            raise ValueError(
+                f"horizon={horizon} disagrees with the env's augmented action space {action_space} "
+                f"(MultiDiscrete has L={L} slots)"
+            )
         return L
     if isinstance(action_space, spaces.Box) and len(action_space.shape) == 1:
         horizon = horizon if horizon is not None else env_horizon
@@ -68,14 +70,18 @@ def infer_horizon(action_space: spaces.Space, horizon: int | None, env_horizon: 
             raise ValueError("horizon is required for a Box action space (Box(L·d) does not reveal L)")
         size = action_space.shape[0]
         if size % horizon:
-            raise ValueError(f"horizon={horizon} disagrees with the env's augmented action space {action_space}: "
-                             f"its length {size} is not L·d for L={horizon}")
+            raise ValueError(
+                f"horizon={horizon} disagrees with the env's augmented action space {action_space}: "
+                f"its length {size} is not L·d for L={horizon}"
+            )
         d = size // horizon
         for name, bound in (("low", action_space.low), ("high", action_space.high)):
             rows = bound.reshape(horizon, d)
             if not np.array_equal(rows, np.broadcast_to(rows[0], rows.shape)):
-                raise ValueError(f"horizon={horizon} disagrees with the env's augmented action space {action_space}: "
-                                 f"its {name} bounds are not L tiles of one primitive action (eq. 6)")
+                raise ValueError(
+                    f"horizon={horizon} disagrees with the env's augmented action space {action_space}: "
+                    f"its {name} bounds are not L tiles of one primitive action (eq. 6)"
+                )
         return int(horizon)
     raise TypeError(f"FoRL trainers need a MultiDiscrete([n]*L) or Box(L·d) action space, got {action_space}")
 
@@ -105,8 +111,15 @@ class _ForecastLossMixin:
         beta: β of eq. 9; default the env's ForecastSpec β (or ForecastSpec's default).
     """
 
-    def __init__(self, policy, env, horizon: int | None = None, lc: LossConditioningSpec | None = None,
-                 beta: float | None = None, **kwargs):
+    def __init__(
+        self,
+        policy,
+        env,
+        horizon: int | None = None,
+        lc: LossConditioningSpec | None = None,
+        beta: float | None = None,
+        **kwargs,
+    ):
         lc_fields = {k: kwargs.pop(k) for k in ("lam", "entropy_heads") if k in kwargs}
         if lc is not None and lc_fields:
             raise TypeError(f"give either lc or its fields, not both (got lc and {sorted(lc_fields)})")
@@ -114,7 +127,9 @@ class _ForecastLossMixin:
             lc = LossConditioningSpec(**lc_fields) if lc_fields else NO_LOSS_CONDITIONING
         if not isinstance(lc, LossConditioningSpec):
             raise TypeError(f"lc must be a LossConditioningSpec, got {type(lc).__name__}")
-        if isinstance(horizon, bool) or (horizon is not None and (not isinstance(horizon, (int, np.integer)) or horizon < 1)):
+        if isinstance(horizon, bool) or (
+            horizon is not None and (not isinstance(horizon, (int, np.integer)) or horizon < 1)
+        ):
             raise ValueError(f"horizon must be an integer ≥ 1, got {horizon!r}")
         env_spec = _env_forecast_spec(env)
         if beta is None:
@@ -150,8 +165,9 @@ class _ForecastLossMixin:
         ``entropy_heads`` names (computed once, for those heads only)."""
         executed = self.entropy_heads == "executed"
         if hasattr(self.policy, "evaluate_with_distribution"):
-            return self.policy.evaluate_with_distribution(rollout_data.observations, actions,
-                                                          executed_layout=self.layout if executed else None)
+            return self.policy.evaluate_with_distribution(
+                rollout_data.observations, actions, executed_layout=self.layout if executed else None
+            )
         values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
         distribution = self.policy.get_distribution(rollout_data.observations)
         if executed:
@@ -225,7 +241,8 @@ class FoRLPPO(_ForecastLossMixin, PPO):
                     # Convert discrete action from float to long
                     actions = rollout_data.actions.long().flatten()
 
-                # --- FoRL: one forward pass also gives the distribution (eq. 10) and the entropy_heads entropy; replaces the SB3 line below ---
+                # --- FoRL: one forward pass also gives the distribution (eq. 10) and the entropy_heads entropy;
+                # replaces the SB3 line below ---
                 values, log_prob, entropy, distribution = self._evaluate(rollout_data, actions)
                 # --- end FoRL ---
                 # SB3: values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
@@ -351,7 +368,8 @@ class FoRLA2C(_ForecastLossMixin, A2C):
                 # Convert discrete action from float to long
                 actions = actions.long().flatten()
 
-            # --- FoRL: one forward pass also gives the distribution (eq. 10) and the entropy_heads entropy; replaces the SB3 line below ---
+            # --- FoRL: one forward pass also gives the distribution (eq. 10) and the entropy_heads entropy;
+            # replaces the SB3 line below ---
             values, log_prob, entropy, distribution = self._evaluate(rollout_data, actions)
             # --- end FoRL ---
             # SB3: values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)

@@ -124,9 +124,7 @@ class GroupedVecEnv:
         self._generation = 0
         self._outcome: tuple[Any, BaseException | None] = (None, None)
         self._stop: BaseException | None = None
-        self.vec_envs: dict[str, GroupVecEnv] = {
-            g: GroupVecEnv(self, g, *descs[0]["spaces"][g]) for g in self._names
-        }
+        self.vec_envs: dict[str, GroupVecEnv] = {g: GroupVecEnv(self, g, *descs[0]["spaces"][g]) for g in self._names}
 
     # single-threaded API -------------------------------------------------------------------
     def grouping(self) -> dict:
@@ -136,7 +134,7 @@ class GroupedVecEnv:
     def seed(self, seed: int | None = None) -> list[int]:
         """Env copy i resets with ``seed + i`` at the next reset (random base when ``None``)."""
         if seed is None:
-            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
+            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))  # noqa: NPY002 (SB3's VecEnv.seed)
         self._env_seeds = [seed + i for i in range(self.n_env_copies)]
         return list(self._env_seeds)
 
@@ -172,8 +170,12 @@ class GroupedVecEnv:
                 for info in part[3]:
                     info["env_index"] = e
                     infos.append(info)
-            out[g] = (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
-                      np.concatenate([p[2] for p in parts]), infos)
+            out[g] = (
+                np.concatenate([p[0] for p in parts]),
+                np.concatenate([p[1] for p in parts]),
+                np.concatenate([p[2] for p in parts]),
+                infos,
+            )
         return out
 
     def close(self) -> None:
@@ -200,8 +202,10 @@ class GroupedVecEnv:
             seeds: list[int | None] = [None] * self.n_env_copies if self._env_seeds is None else list(self._env_seeds)
             results = self._pool.reset([(seeds[e], self._options) for e in range(self.n_env_copies)])
             self._env_seeds, self._options = None, None
-        return {g: (np.concatenate([r[gi][0] for r in results]), [i for r in results for i in r[gi][1]])
-                for gi, g in enumerate(self._names)}
+        return {
+            g: (np.concatenate([r[gi][0] for r in results]), [i for r in results for i in r[gi][1]])
+            for gi, g in enumerate(self._names)
+        }
 
     def _call(self, cmd: str, args: tuple, envs: list[int]) -> list[Any]:
         unique = sorted(set(envs))
@@ -228,8 +232,10 @@ class GroupedVecEnv:
                 raise RuntimeError(f"group {group!r} submitted twice before the others (one thread per group)")
             if self._pending and self._pending_kind != kind:
                 other = next(iter(self._pending))
-                err = RuntimeError(f"groups out of step: {group!r} called {kind} while {other!r} called "
-                                   f"{self._pending_kind} (all groups need the same n_steps)")
+                err = RuntimeError(
+                    f"groups out of step: {group!r} called {kind} while {other!r} called "
+                    f"{self._pending_kind} (all groups need the same n_steps)"
+                )
                 self._stop_all(err)
                 raise err
             self._pending[group] = payload
@@ -369,8 +375,9 @@ def learn_groups(
     facades: dict[str, GroupVecEnv] = {}
     for g, model in models.items():
         if not isinstance(model, OnPolicyAlgorithm):
-            raise TypeError(f"group {g!r}: learn_groups trains on-policy SB3 models (PPO, A2C, …), "
-                             f"got {type(model).__name__}")
+            raise TypeError(
+                f"group {g!r}: learn_groups trains on-policy SB3 models (PPO, A2C, …), got {type(model).__name__}"
+            )
         facade = _facade(model)
         if facade is None:
             raise ValueError(f"group {g!r}: the model's env is not a GroupedVecEnv group (use genv.vec_envs[{g!r}])")

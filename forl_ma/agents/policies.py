@@ -40,7 +40,7 @@ class UniformMultiCategoricalDistribution(MultiCategoricalDistribution):
     def distribution(self, value) -> None:  # base __init__ assigns None
         pass
 
-    def proba_distribution(self, action_logits: th.Tensor) -> "UniformMultiCategoricalDistribution":
+    def proba_distribution(self, action_logits: th.Tensor) -> UniformMultiCategoricalDistribution:
         self.joint = Categorical(logits=action_logits.view(-1, self.horizon, self.n), validate_args=False)
         return self
 
@@ -66,7 +66,9 @@ class FoRLActorCriticPolicy(ActorCriticPolicy):
             self.action_dist = UniformMultiCategoricalDistribution(int(space.nvec[0]), len(space.nvec))
         super()._build(lr_schedule)
 
-    def evaluate_with_distribution(self, obs: th.Tensor, actions: th.Tensor, executed_layout: ActionLayout | None = None):
+    def evaluate_with_distribution(
+        self, obs: th.Tensor, actions: th.Tensor, executed_layout: ActionLayout | None = None
+    ):
         """``evaluate_actions`` that also returns the distribution (one forward pass for PPO + LC).
 
         Args:

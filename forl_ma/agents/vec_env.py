@@ -49,7 +49,7 @@ def partner_kwargs(agents: Sequence[str] | None, partners: Mapping[Any, PartnerS
     flat: dict[str, PartnerSpec] = {}
     for key, spec in (partners or {}).items():
         wire = to_wire(spec)
-        for agent in (key if isinstance(key, tuple) else (key,)):
+        for agent in key if isinstance(key, tuple) else (key,):
             if agent in flat:
                 raise ValueError(f"agent {agent!r} is given two partner policies")
             flat[agent] = wire
@@ -109,7 +109,7 @@ class ParallelVecEnv(VecEnv):
             raise
         self.slot_agents: list[tuple[int, str]] = []
         self._env_slices: list[slice] = []
-        (obs_space, act_space), = descs[0]["spaces"].values()
+        ((obs_space, act_space),) = descs[0]["spaces"].values()
         for e, desc in enumerate(descs):
             (members,) = desc["groups"].values()
             (spaces_e,) = desc["spaces"].values()
@@ -142,7 +142,7 @@ class ParallelVecEnv(VecEnv):
     # SB3 VecEnv API -----------------------------------------------------------
     def seed(self, seed: int | None = None) -> list[int | None]:
         if seed is None:
-            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
+            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))  # noqa: NPY002 (SB3's VecEnv.seed)
         self._env_seeds = [seed + i for i in range(self.n_env_copies)]
         return list(self._env_seeds)
 

@@ -160,15 +160,22 @@ class _RemoteHandle:
             raise self._death() from None
         if status == "error":
             name, msg, tb = payload
-            raise WorkerError(f"worker {self.index}: {name}: {msg}\n--- worker traceback ---\n{tb}",
-                              worker=self.index, remote_type=name, remote_traceback=tb)
+            raise WorkerError(
+                f"worker {self.index}: {name}: {msg}\n--- worker traceback ---\n{tb}",
+                worker=self.index,
+                remote_type=name,
+                remote_traceback=tb,
+            )
         return payload
 
     def _death(self) -> WorkerError:
         self.process.join(timeout=5)
         code = self.process.exitcode
-        return WorkerError(f"worker {self.index} (pid {self.process.pid}) died: {_exit_description(code)}",
-                           worker=self.index, exitcode=code)
+        return WorkerError(
+            f"worker {self.index} (pid {self.process.pid}) died: {_exit_description(code)}",
+            worker=self.index,
+            exitcode=code,
+        )
 
     def close(self) -> None:
         try:
@@ -203,8 +210,13 @@ class WorkerPool:
         WorkerError: an env copy failed to build.
     """
 
-    def __init__(self, env_fns: Sequence[EnvFactory], runner_kwargs: dict, subprocess: bool = False,
-                 start_method: str | None = None):
+    def __init__(
+        self,
+        env_fns: Sequence[EnvFactory],
+        runner_kwargs: dict,
+        subprocess: bool = False,
+        start_method: str | None = None,
+    ):
         self._fns = list(env_fns)
         self._kwargs = runner_kwargs
         self._ctx = None
@@ -253,8 +265,9 @@ class WorkerPool:
             raise
         return handles
 
-    def call(self, cmd: str, args: Sequence[tuple] | None = None, envs: Sequence[int] | None = None,
-             advances: bool = False) -> list[Any]:
+    def call(
+        self, cmd: str, args: Sequence[tuple] | None = None, envs: Sequence[int] | None = None, advances: bool = False
+    ) -> list[Any]:
         """Send ``cmd`` to the copies ``envs`` (default all), then read every reply.
 
         Args:
@@ -271,8 +284,11 @@ class WorkerPool:
         if self.closed:
             raise WorkerError("this vec env is closed")
         if advances and cmd != "reset" and self._out_of_step is not None:
-            raise WorkerError(f"this vec env needs reset() after an earlier failure: {self._out_of_step}",
-                              worker=self._out_of_step.worker, exitcode=self._out_of_step.exitcode)
+            raise WorkerError(
+                f"this vec env needs reset() after an earlier failure: {self._out_of_step}",
+                worker=self._out_of_step.worker,
+                exitcode=self._out_of_step.exitcode,
+            )
         envs = list(range(len(self.handles))) if envs is None else list(envs)
         args = [()] * len(envs) if args is None else args
         errors: dict[int, BaseException] = {}
@@ -304,8 +320,15 @@ class WorkerPool:
                 note = f" (workers {others} failed too)"
                 first.args = (f"{first.args[0] if first.args else ''}{note}", *first.args[1:])
             if advances:
-                self._out_of_step = first if isinstance(first, WorkerError) else WorkerError(
-                    f"worker {first_env}: {type(first).__name__}: {first}", worker=first_env, remote_type=type(first).__name__)
+                self._out_of_step = (
+                    first
+                    if isinstance(first, WorkerError)
+                    else WorkerError(
+                        f"worker {first_env}: {type(first).__name__}: {first}",
+                        worker=first_env,
+                        remote_type=type(first).__name__,
+                    )
+                )
             raise first
         if advances and cmd == "reset":
             self._out_of_step = None
@@ -370,13 +393,17 @@ def check_main_guard() -> None:
     except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
         return
     for node in ast.walk(tree):
-        if (isinstance(node, ast.If) and _is_main_test(node.test) and node.body
-                and node.body[0].lineno <= line <= (node.body[-1].end_lineno or node.body[-1].lineno)):
+        if (
+            isinstance(node, ast.If)
+            and _is_main_test(node.test)
+            and node.body
+            and node.body[0].lineno <= line <= (node.body[-1].end_lineno or node.body[-1].lineno)
+        ):
             return
     raise RuntimeError(
         f"{main_file}, line {line}: worker processes (subprocess=True) are started from the script's "
-        "top level without an `if __name__ == \"__main__\":` guard. Each worker imports the script again "
-        "and would re-run that code; move it under `if __name__ == \"__main__\":` (or use subprocess=False)."
+        'top level without an `if __name__ == "__main__":` guard. Each worker imports the script again '
+        'and would re-run that code; move it under `if __name__ == "__main__":` (or use subprocess=False).'
     )
 
 

@@ -43,7 +43,8 @@ reset, so simulation time restarting is allowed.
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from gymnasium import spaces
@@ -108,7 +109,9 @@ class ForecastSharingWrapper(BaseParallelWrapper):
             channel = Channel(delivery)
         for name in ("publish", "subscribe", "latest", "reset"):
             if not callable(getattr(channel, name, None)):
-                raise TypeError(f"channel must be a forl_ma.channels.Channel (missing {name}()), got {type(channel).__name__}")
+                raise TypeError(
+                    f"channel must be a forl_ma.channels.Channel (missing {name}()), got {type(channel).__name__}"
+                )
         self.channel = channel
         self.horizon = int(horizon)
         self.step_length = float(step_length)

@@ -38,8 +38,7 @@ NAME = "highway_v0"
 metadata = {"name": NAME, "render_modes": ["rgb_array", "human"], "is_parallelizable": True}
 
 
-def parallel_env(continuous: bool = True, render_mode: str | None = None,
-                 config: dict | None = None) -> GymParallelEnv:
+def parallel_env(continuous: bool = True, render_mode: str | None = None, config: dict | None = None) -> GymParallelEnv:
     """The parallel env (see the module docstring for the arguments)."""
     action = {"type": "ContinuousAction"} if continuous else {"type": "DiscreteMetaAction"}
     full_config = {"action": action, **(config or {})}

@@ -35,7 +35,7 @@ ENV_MODULES: dict[str, str] = {
 }
 
 #: Names users registered with :func:`register_env` (this process only).
-_USER_ENVS: dict[str, Callable[..., Any]] = {}
+_USER_ENVS: dict[str, Callable[..., Any] | str] = {}
 
 EnvRef = str | Callable[..., Any]
 
@@ -86,12 +86,15 @@ def env_factory(env: EnvRef) -> Callable[..., Any]:
     if not isinstance(env, str) or not env:
         raise TypeError(f"env must be a registered name, an import path or a callable, got {env!r}")
     if env in _USER_ENVS:
-        return env_factory(_USER_ENVS[env]) if isinstance(_USER_ENVS[env], str) else _USER_ENVS[env]
+        registered = _USER_ENVS[env]
+        return env_factory(registered) if isinstance(registered, str) else registered
     if env in ENV_MODULES:
         return importlib.import_module(ENV_MODULES[env]).parallel_env
     if "." not in env and ":" not in env:
-        raise ValueError(f"unknown env {env!r}; known envs: {', '.join(registered_envs())} "
-                         "(or give an import path such as pettingzoo.sisl.pursuit_v6)")
+        raise ValueError(
+            f"unknown env {env!r}; known envs: {', '.join(registered_envs())} "
+            "(or give an import path such as pettingzoo.sisl.pursuit_v6)"
+        )
     module_name, _, attr = env.partition(":")
     try:
         module = importlib.import_module(module_name)
@@ -128,7 +131,9 @@ def make_parallel_env(env: EnvRef, **kwargs: Any) -> ParallelEnv:
     if isinstance(made, AECEnv):
         if not made.metadata.get("is_parallelizable", False):
             made.close()
-            raise ValueError(f"env {label!r} is an AEC env whose metadata does not declare is_parallelizable; "
-                             "PettingZoo cannot turn it into a parallel env (write a ParallelEnv for it)")
+            raise ValueError(
+                f"env {label!r} is an AEC env whose metadata does not declare is_parallelizable; "
+                "PettingZoo cannot turn it into a parallel env (write a ParallelEnv for it)"
+            )
         return aec_to_parallel(made)
     raise TypeError(f"env {label!r} built a {type(made).__name__}, not a PettingZoo ParallelEnv or AECEnv")

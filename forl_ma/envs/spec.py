@@ -59,8 +59,11 @@ class SharingSpec:
         if self.neighbours is not None:
             if not isinstance(self.neighbours, Mapping):
                 raise TypeError(f"sharing.neighbours must be a dict {{agent: [senders]}}, got {self.neighbours!r}")
-            object.__setattr__(self, "neighbours", {
-                str(a): ((s,) if isinstance(s, str) else tuple(s)) for a, s in self.neighbours.items()})
+            object.__setattr__(
+                self,
+                "neighbours",
+                {str(a): ((s,) if isinstance(s, str) else tuple(s)) for a, s in self.neighbours.items()},
+            )
 
 
 @dataclass(frozen=True)
@@ -116,7 +119,7 @@ class EnvSpec:
         """The env reference as text (a callable as ``module:qualname``)."""
         return env_label(self.env)
 
-    def replace(self, **changes: Any) -> "EnvSpec":
+    def replace(self, **changes: Any) -> EnvSpec:
         """A copy with ``changes`` (``kwargs`` given here are merged into the current ones)."""
         if "kwargs" in changes:
             changes["kwargs"] = {**self.kwargs, **changes["kwargs"]}
@@ -159,11 +162,13 @@ def build_env(spec: EnvSpec) -> ParallelEnv:
             channel = channel if channel is not None else Channel()
             share = spec.sharing
             neighbours = None if share.neighbours is None else {a: list(s) for a, s in share.neighbours.items()}
-            env = ForecastSharingWrapper(env, channel, neighbours, horizon=share.horizon, step_length=step_length,
-                                         uniform=share.uniform)
+            env = ForecastSharingWrapper(
+                env, channel, neighbours, horizon=share.horizon, step_length=step_length, uniform=share.uniform
+            )
         if spec.forecast is not None:
-            env = FoRLWrapper(env, **dataclasses.asdict(spec.forecast), agents=spec.agents, channel=channel,
-                              step_length=step_length)
+            env = FoRLWrapper(
+                env, **dataclasses.asdict(spec.forecast), agents=spec.agents, channel=channel, step_length=step_length
+            )
         elif spec.agents is not None:
             raise ValueError("agents chooses FoRL agents; it needs a forecast spec")
         return env

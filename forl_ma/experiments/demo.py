@@ -26,8 +26,15 @@ import time
 from pathlib import Path
 
 from forl_ma.envs.spec import EnvSpec
-from forl_ma.experiments.glosa_table import (GLOSA_DEFAULTS, LABELS, TRAIN_ALGO_KWARGS, evaluate_row, format_table,
-                                             plot_rows, summarise)
+from forl_ma.experiments.glosa_table import (
+    GLOSA_DEFAULTS,
+    LABELS,
+    TRAIN_ALGO_KWARGS,
+    evaluate_row,
+    format_table,
+    plot_rows,
+    summarise,
+)
 from forl_ma.forl.spec import ForecastSpec
 from forl_ma.runs.config import AlgoSpec, RunConfig
 from forl_ma.runs.run_folder import status
@@ -41,8 +48,15 @@ DEMO_TIMESTEPS = 50_000
 DEMO_FT_TIMESTEPS = 20_000
 EPISODE_SECONDS = 1200
 #: table row → checkpoint it runs (None: SUMO's fixed-time program)
-ROWS = {"fixed": None, "fixed_glosa": None, "ppo": "ppo", "ppo_glosa": "ppo", "forl5": "forl5",
-        "forl5_glosa": "forl5", "forl5_glosa_ft": "forl5_glosa_ft"}
+ROWS = {
+    "fixed": None,
+    "fixed_glosa": None,
+    "ppo": "ppo",
+    "ppo_glosa": "ppo",
+    "forl5": "forl5",
+    "forl5_glosa": "forl5",
+    "forl5_glosa_ft": "forl5_glosa_ft",
+}
 PLOT_WINDOW = (300.0, 600.0)
 
 
@@ -78,13 +92,17 @@ def run_demo(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.train:
-        source = train_checkpoints(out / "runs", args.timesteps or DEMO_TIMESTEPS, args.ft_timesteps or DEMO_FT_TIMESTEPS)
+        source = train_checkpoints(
+            out / "runs", args.timesteps or DEMO_TIMESTEPS, args.ft_timesteps or DEMO_FT_TIMESTEPS
+        )
     else:
         source = Path(args.checkpoints) if args.checkpoints else CHECKPOINTS
         missing = [n for n in set(ROWS.values()) - {None} if not (source / n / "config.json").exists()]
         if missing:
-            raise SystemExit(f"forl-ma demo: no checkpoint {', '.join(sorted(missing))} under {source}; "
-                             "run `forl-ma demo --train` to make them")
+            raise SystemExit(
+                f"forl-ma demo: no checkpoint {', '.join(sorted(missing))} under {source}; "
+                "run `forl-ma demo --train` to make them"
+            )
         print(f"== using the checkpoints in {source} (made by the commands in their run.json; --train makes new ones)")
     trust = bool(getattr(args, "trust_pickle", False))
     models = {name: load_run(source / name, trust_pickle=trust) for name in sorted(set(ROWS.values()) - {None})}
@@ -94,26 +112,45 @@ def run_demo(args) -> int:
     for row, name in ROWS.items():
         config, model = models[name] if name else (None, None)
         t0 = time.time()
-        eps, rec = evaluate_row(row, model, glosa, episodes=args.episodes, eval_seed=1000, episode_seconds=EPISODE_SECONDS,
-                                kappa=config.forecast.kappa if config and config.forl else 0.0,
-                                beta=config.forecast.beta if config and config.forl else 1.0,
-                                train_seed=config.algo.seed if config else None, record=row.startswith("forl5"))
+        eps, rec = evaluate_row(
+            row,
+            model,
+            glosa,
+            episodes=args.episodes,
+            eval_seed=1000,
+            episode_seconds=EPISODE_SECONDS,
+            kappa=config.forecast.kappa if config and config.forl else 0.0,
+            beta=config.forecast.beta if config and config.forl else 1.0,
+            train_seed=config.algo.seed if config else None,
+            record=row.startswith("forl5"),
+        )
         episodes.extend(eps)
         if rec is not None:
             recorders[LABELS[row]] = rec
         wait = sum(e["mean_waiting_time_s"] for e in eps) / len(eps)
-        print(f"   {LABELS[row]:<28} {len(eps)} episodes in {time.time() - t0:5.1f} s  (waiting {wait:.1f} s)", flush=True)
+        print(
+            f"   {LABELS[row]:<28} {len(eps)} episodes in {time.time() - t0:5.1f} s  (waiting {wait:.1f} s)", flush=True
+        )
     table = summarise(episodes, list(ROWS))
     text = format_table(table)
     print("\n" + text)
     plot = plot_rows(recorders, str(out / "time_space.png"), PLOT_WINDOW)
     write_csv_atomic(out / "episodes.csv", episodes)
     write_csv_atomic(out / "table.csv", table)
-    write_json_atomic(out / "summary.json", {
-        "table": table, "table_text": text, "checkpoints": str(source), "episodes": args.episodes,
-        "eval_seeds": [1000 + i for i in range(args.episodes)], "episode_seconds": EPISODE_SECONDS, "glosa": glosa,
-        "runs": {n: {"command": _command(source / n)} for n in models}, "eval_wall_s": round(time.time() - t_start, 1),
-    })
+    write_json_atomic(
+        out / "summary.json",
+        {
+            "table": table,
+            "table_text": text,
+            "checkpoints": str(source),
+            "episodes": args.episodes,
+            "eval_seeds": [1000 + i for i in range(args.episodes)],
+            "episode_seconds": EPISODE_SECONDS,
+            "glosa": glosa,
+            "runs": {n: {"command": _command(source / n)} for n in models},
+            "eval_wall_s": round(time.time() - t_start, 1),
+        },
+    )
     print(f"\nwritten to {out}/: table.csv, episodes.csv, summary.json, {Path(plot).name}")
     return 0
 

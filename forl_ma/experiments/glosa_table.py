@@ -41,16 +41,26 @@ TRAIN_ALGO_KWARGS = dict(n_steps=512, batch_size=128, n_epochs=5, gamma=0.99, le
 #: ForecastSpec and LossConditioningSpec, which the table's training uses)
 
 LABELS = {
-    "ppo": "PPO", "ppo_glosa": "PPO + GLOSA", "ppo_glosa_ft": "PPO + GLOSA + FT",
-    "forl2": "FoRL IF L=2", "forl5": "FoRL IF L=5", "forl10": "FoRL IF L=10",
-    "forl2_glosa": "FoRL L=2 + GLOSA", "forl5_glosa": "FoRL L=5 + GLOSA", "forl10_glosa": "FoRL L=10 + GLOSA",
-    "forl2_glosa_ft": "FoRL L=2 + GLOSA + FT", "forl5_glosa_ft": "FoRL L=5 + GLOSA + FT",
+    "ppo": "PPO",
+    "ppo_glosa": "PPO + GLOSA",
+    "ppo_glosa_ft": "PPO + GLOSA + FT",
+    "forl2": "FoRL IF L=2",
+    "forl5": "FoRL IF L=5",
+    "forl10": "FoRL IF L=10",
+    "forl2_glosa": "FoRL L=2 + GLOSA",
+    "forl5_glosa": "FoRL L=5 + GLOSA",
+    "forl10_glosa": "FoRL L=10 + GLOSA",
+    "forl2_glosa_ft": "FoRL L=2 + GLOSA + FT",
+    "forl5_glosa_ft": "FoRL L=5 + GLOSA + FT",
     "forl10_glosa_ft": "FoRL L=10 + GLOSA + FT",
     "forl10_glosa_ft_conf": "FoRL L=10 + GLOSA + FT, conf. filter",
-    "fixed": "fixed-time", "fixed_glosa": "fixed-time + GLOSA (ours)",
+    "fixed": "fixed-time",
+    "fixed_glosa": "fixed-time + GLOSA (ours)",
     "fixed_sumo_glosa": "fixed-time + SUMO device.glosa",
-    "plan1_glosa": "fixed-time, L=1 announced + GLOSA", "plan2_glosa": "fixed-time, L=2 announced + GLOSA",
-    "plan5_glosa": "fixed-time, L=5 announced + GLOSA", "plan10_glosa": "fixed-time, L=10 announced + GLOSA",
+    "plan1_glosa": "fixed-time, L=1 announced + GLOSA",
+    "plan2_glosa": "fixed-time, L=2 announced + GLOSA",
+    "plan5_glosa": "fixed-time, L=5 announced + GLOSA",
+    "plan10_glosa": "fixed-time, L=10 announced + GLOSA",
 }
 #: base controller of each kind → horizon L of its announcements (PPO: its current action)
 HORIZON = {"ppo": 1, "forl2": 2, "forl5": 5, "forl10": 10, "plan1": 1, "plan2": 2, "plan5": 5, "plan10": 10}
@@ -74,8 +84,14 @@ def row_env_spec(row: str, glosa: dict, *, episode_seconds: float, kappa: float 
     if base is None:
         kw["sumo_programs"] = {TLS: "static"}
     if row == "fixed_sumo_glosa":
-        kw["sumo_args"] = ["--device.glosa.probability", "1", "--device.glosa.range", str(glosa["range_m"]),
-                           "--device.glosa.min-speed", str(glosa["v_min"])]
+        kw["sumo_args"] = [
+            "--device.glosa.probability",
+            "1",
+            "--device.glosa.range",
+            str(glosa["range_m"]),
+            "--device.glosa.min-speed",
+            str(glosa["v_min"]),
+        ]
     forecast = ForecastSpec(horizon=HORIZON[base], kappa=kappa, beta=beta) if base not in (None, "ppo") else None
     return EnvSpec("intersection_v0", kwargs=kw, glosa=glosa if glosa_on else None, forecast=forecast)
 
@@ -91,8 +107,10 @@ class PlanPolicy(ProbePolicy):
         self.signal, self.delta_t, self.horizon = raw_env.signals[TLS], float(raw_env.delta_t), int(horizon)
 
     def act(self, obs, infos=None) -> PolicyOutput:
-        acts = [[self.signal.fixed_time_green(info["sim_time"] + self.delta_t * k) for k in range(self.horizon)]
-                for info in infos]
+        acts = [
+            [self.signal.fixed_time_green(info["sim_time"] + self.delta_t * k) for k in range(self.horizon)]
+            for info in infos
+        ]
         return PolicyOutput(actions=np.asarray(acts, dtype=np.int64))
 
 
@@ -106,9 +124,20 @@ class SumoRunsLight(ProbePolicy):
         return PolicyOutput(actions=np.asarray([info["green_phase"] for info in infos], dtype=np.int64))
 
 
-def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int, episode_seconds: float,
-                 kappa: float = 0.0, beta: float = 1.0, tau: float = 0.6, train_seed: int | None = None,
-                 record: bool = False):
+def evaluate_row(
+    row: str,
+    model,
+    glosa: dict,
+    *,
+    episodes: int,
+    eval_seed: int,
+    episode_seconds: float,
+    kappa: float = 0.0,
+    beta: float = 1.0,
+    tau: float = 0.6,
+    train_seed: int | None = None,
+    record: bool = False,
+):
     """``(per-episode metrics, TrajectoryRecorder or None)`` of one row; episode i resets with
     ``eval_seed + i``.
 
@@ -142,17 +171,36 @@ def evaluate_row(row: str, model, glosa: dict, *, episodes: int, eval_seed: int,
                 continue
             ep = step.episode
             m = dict(raw.episode_metrics)
-            rec = {"row": row, "train_seed": train_seed, "episode": ep, "env_seed": eval_seed + ep,
-                   "mean_waiting_time_s": m["mean_waiting_time_s"], "total_co2_kg": m["total_co2_kg"],
-                   "stops_per_vehicle": m["stops_per_vehicle"], "mean_travel_time_s": m["mean_travel_time_s"],
-                   "mean_time_loss_s": m["mean_time_loss_s"], "vehicles": m["vehicles"],
-                   "throughput": m["throughput"], "IF_L": forecast_stats.rates().get(L, float("nan")),
-                   "L": L if base not in (None, "ppo") else None, "wall_s": round(time.time() - t0, 2)}
+            rec = {
+                "row": row,
+                "train_seed": train_seed,
+                "episode": ep,
+                "env_seed": eval_seed + ep,
+                "mean_waiting_time_s": m["mean_waiting_time_s"],
+                "total_co2_kg": m["total_co2_kg"],
+                "stops_per_vehicle": m["stops_per_vehicle"],
+                "mean_travel_time_s": m["mean_travel_time_s"],
+                "mean_time_loss_s": m["mean_time_loss_s"],
+                "vehicles": m["vehicles"],
+                "throughput": m["throughput"],
+                "IF_L": forecast_stats.rates().get(L, float("nan")),
+                "L": L if base not in (None, "ppo") else None,
+                "wall_s": round(time.time() - t0, 2),
+            }
             if system is not None:
                 em = system.episode_metrics()
-                rec.update({k: em[k] for k in ("equipped_vehicles", "equipped_mean_waiting_time_s",
-                                               "unequipped_mean_waiting_time_s", "glosa_advised_vehicle_s",
-                                               "glosa_wrong_forecast_s")})
+                rec.update(
+                    {
+                        k: em[k]
+                        for k in (
+                            "equipped_vehicles",
+                            "equipped_mean_waiting_time_s",
+                            "unequipped_mean_waiting_time_s",
+                            "glosa_advised_vehicle_s",
+                            "glosa_wrong_forecast_s",
+                        )
+                    }
+                )
                 if em["glosa_messages"]:
                     rec["mean_delivered_L"] = em["glosa_delivered_steps"] / em["glosa_messages"]
             out.append(rec)
@@ -186,12 +234,16 @@ def summarise(episodes: list[dict], rows: list[str]) -> list[dict]:
 
 def format_table(table: list[dict]) -> str:
     """The summary as aligned text: waiting [s], CO2 [kg], IF(L) [%], stops/veh, travel [s]."""
-    lines = [f"{'':38s} {'waiting [s]':>16s} {'CO2 [kg]':>16s} {'IF(L) [%]':>10s} {'stops/veh':>15s} {'travel [s]':>11s}"]
+    lines = [
+        f"{'':38s} {'waiting [s]':>16s} {'CO2 [kg]':>16s} {'IF(L) [%]':>10s} {'stops/veh':>15s} {'travel [s]':>11s}"
+    ]
     for t in table:
         if_l = "/" if math.isnan(t["IF_L"]) else f"{100 * t['IF_L']:.1f}"
-        lines.append(f"{t['label']:38s} {t['mean_waiting_time_s']:8.1f} ± {t['mean_waiting_time_s_std']:5.1f} "
-                     f"{t['total_co2_kg']:8.2f} ± {t['total_co2_kg_std']:5.2f} {if_l:>10s} "
-                     f"{t['stops_per_vehicle']:6.3f} ± {t['stops_per_vehicle_std']:.3f} {t['mean_travel_time_s']:8.1f}")
+        lines.append(
+            f"{t['label']:38s} {t['mean_waiting_time_s']:8.1f} ± {t['mean_waiting_time_s_std']:5.1f} "
+            f"{t['total_co2_kg']:8.2f} ± {t['total_co2_kg_std']:5.2f} {if_l:>10s} "
+            f"{t['stops_per_vehicle']:6.3f} ± {t['stops_per_vehicle_std']:.3f} {t['mean_travel_time_s']:8.1f}"
+        )
     return "\n".join(lines)
 
 
@@ -218,6 +270,12 @@ def plot_rows(recorders: dict, path: str, window: tuple[float, float]) -> str:
     busiest approach; returns ``path``."""
 
     approach, links, signal_link = busiest_approach(recorders, window)
-    plot_time_space(recorders, path, links, t_window=window, signal_link=signal_link,
-                    title=f"intersection_v0, approach {approach} (signal: link {signal_link}, through)")
+    plot_time_space(
+        recorders,
+        path,
+        links,
+        t_window=window,
+        signal_link=signal_link,
+        title=f"intersection_v0, approach {approach} (signal: link {signal_link}, through)",
+    )
     return path

@@ -66,14 +66,16 @@ class PrimitiveAction:
 
     @property
     def low_array(self) -> np.ndarray:
-        return np.asarray(self.space.low if self.space is not None else self.low, dtype=self.dtype).reshape(-1)
+        low = self.low if self.space is None else self.space.low  # type: ignore[attr-defined]  # a Box here
+        return np.asarray(low, dtype=self.dtype).reshape(-1)
 
     @property
     def high_array(self) -> np.ndarray:
-        return np.asarray(self.space.high if self.space is not None else self.high, dtype=self.dtype).reshape(-1)
+        high = self.high if self.space is None else self.space.high  # type: ignore[attr-defined]  # a Box here
+        return np.asarray(high, dtype=self.dtype).reshape(-1)
 
     @classmethod
-    def of(cls, space: spaces.Space, agent: str = "?") -> "PrimitiveAction":
+    def of(cls, space: spaces.Space, agent: str = "?") -> PrimitiveAction:
         """Read a ``Discrete(n)`` (starting at 0) or float ``Box`` action space.
 
         A Box of any shape gives ``dim = prod(shape)`` (probes flatten it); only a flat Box can
@@ -106,9 +108,11 @@ class PrimitiveAction:
         return {"kind": self.kind, "n": self.n, "dim": self.dim, "low": list(self.low), "high": list(self.high)}
 
     @classmethod
-    def from_json(cls, d: dict) -> "PrimitiveAction":
+    def from_json(cls, d: dict) -> PrimitiveAction:
         """Inverse of :meth:`to_json` (reads every manifest written so far)."""
-        return cls(d["kind"], int(d.get("n", 0)), int(d.get("dim", 0)), tuple(d.get("low", ())), tuple(d.get("high", ())))
+        return cls(
+            d["kind"], int(d.get("n", 0)), int(d.get("dim", 0)), tuple(d.get("low", ())), tuple(d.get("high", ()))
+        )
 
 
 def decay_weights(horizon: int, beta: float) -> np.ndarray:
@@ -135,7 +139,7 @@ class ActionLayout:
     def __init__(self, primitive: PrimitiveAction | spaces.Space, horizon: int, agent: str = "?"):
         if not isinstance(primitive, PrimitiveAction):
             primitive = PrimitiveAction.of(primitive, agent)
-        if primitive.space is not None and not primitive.discrete and len(primitive.space.shape) != 1:
+        if primitive.space is not None and not primitive.discrete and len(primitive.space.shape or ()) != 1:
             raise TypeError(
                 f"agent {agent!r}: FoRL needs a Discrete or flat float Box action space, got {primitive.space}; "
                 "flatten or discretise it first"
@@ -152,7 +156,7 @@ class ActionLayout:
         self.feedback_size = (self.horizon - 1) * self.size
 
     @classmethod
-    def from_augmented(cls, action_space: spaces.Space, horizon: int) -> "ActionLayout":
+    def from_augmented(cls, action_space: spaces.Space, horizon: int) -> ActionLayout:
         """The layout behind an augmented action space (the inverse of :meth:`action_space`).
 
         Args:
@@ -166,7 +170,11 @@ class ActionLayout:
             if nvec.shape != (horizon,) or not np.all(nvec == nvec[0]):
                 raise ValueError(f"{action_space} is not MultiDiscrete([n]*L) with L={horizon}")
             return cls(spaces.Discrete(int(nvec[0])), horizon)
-        if isinstance(action_space, spaces.Box) and len(action_space.shape) == 1 and action_space.shape[0] % horizon == 0:
+        if (
+            isinstance(action_space, spaces.Box)
+            and len(action_space.shape) == 1
+            and action_space.shape[0] % horizon == 0
+        ):
             d = action_space.shape[0] // horizon
             return cls(spaces.Box(action_space.low[:d], action_space.high[:d], dtype=action_space.dtype), horizon)
         raise ValueError(f"action space {action_space} is not a FoRL space with horizon {horizon}")
@@ -180,7 +188,9 @@ class ActionLayout:
         if self.discrete:
             return spaces.MultiDiscrete(np.full(self.horizon, self.size, dtype=np.int64), seed=None)
         p = self.primitive
-        return spaces.Box(low=np.tile(p.low_array, self.horizon), high=np.tile(p.high_array, self.horizon), dtype=p.dtype)
+        return spaces.Box(
+            low=np.tile(p.low_array, self.horizon), high=np.tile(p.high_array, self.horizon), dtype=p.dtype
+        )
 
     def feedback_space(self, dtype: Any = np.float32) -> spaces.Box:
         """Bounds of the eq. 7 feedback: [0, 1] per one-hot entry; for continuous actions the
@@ -225,7 +235,9 @@ class ActionLayout:
             if type(action) is np.ndarray and action.dtype.kind in "iu" and action.shape == (L,):
                 values = action.tolist()
                 if min(values) < 0 or max(values) >= n:
-                    raise ValueError(f"action {action!r} for agent {self.agent!r} is outside its space {self.action_space()}")
+                    raise ValueError(
+                        f"action {action!r} for agent {self.agent!r} is outside its space {self.action_space()}"
+                    )
                 return values[0], values[1:], action.astype(np.int64)
             arr = np.asarray(action)
             if arr.dtype.kind == "f":

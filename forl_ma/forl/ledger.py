@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -87,7 +88,7 @@ class ForecastLedger:
             resolved[k + 1] = entry[1]
         if self.horizon > 1:
             if discrete:  # the layout's split gives a list of ints already
-                past = forecasts if type(forecasts) is list else [int(f) for f in forecasts]
+                past: Any = forecasts if type(forecasts) is list else [int(f) for f in forecasts]
             else:
                 past = np.asarray(forecasts)
             self._past.appendleft([past, self._window.start()])

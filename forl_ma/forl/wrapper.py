@@ -72,9 +72,9 @@ class _AgentState:
         else:
             self.observation_space = layout.observation_space(obs_space)
         self.flat = spec.feedback and not self.dict_obs
-        self.env_obs_size = int(spaces.flatdim(obs_space)) if self.flat else None
-        self.flat_box_obs = isinstance(obs_space, spaces.Box) and len(obs_space.shape) == 1
-        self.obs_dim = int(self.observation_space.shape[0]) if self.flat else None
+        self.env_obs_size: int | None = int(spaces.flatdim(obs_space)) if self.flat else None
+        self.flat_box_obs = isinstance(obs_space, spaces.Box) and len(obs_space.shape or ()) == 1
+        self.obs_dim = int((self.observation_space.shape or (0,))[0]) if self.flat else 0
         self.obs_dtype = self.observation_space.dtype if self.flat else None
         self.outcome_key = "forecast_hits" if layout.discrete else "forecast_errors"
         self.ledger = ForecastLedger(spec, layout.discrete)
@@ -129,8 +129,10 @@ class FoRLWrapper(BaseParallelWrapper):
             raise ValueError(f"obs_layout must be one of {OBS_LAYOUTS}, got {obs_layout!r}")
         if channel is not None and not callable(getattr(channel, "publish", None)):
             raise TypeError(f"channel must have a publish(message) method, got {type(channel).__name__}")
-        if isinstance(step_length, bool) or not isinstance(step_length, (int, float, np.integer, np.floating)) or not (
-            math.isfinite(step_length) and step_length > 0
+        if (
+            isinstance(step_length, bool)
+            or not isinstance(step_length, (int, float, np.integer, np.floating))
+            or not (math.isfinite(step_length) and step_length > 0)
         ):
             raise ValueError(f"step_length must be > 0 seconds, got {step_length!r}")
         self.obs_layout = obs_layout
@@ -149,7 +151,11 @@ class FoRLWrapper(BaseParallelWrapper):
         self.forl_agents: tuple[str, ...] = tuple(chosen)
         self._state = {
             a: _AgentState(
-                a, env.observation_space(a), ActionLayout(env.action_space(a), self.spec.horizon, a), self.spec, obs_layout
+                a,
+                env.observation_space(a),
+                ActionLayout(env.action_space(a), self.spec.horizon, a),
+                self.spec,
+                obs_layout,
             )
             for a in self.forl_agents
         }
@@ -211,7 +217,7 @@ class FoRLWrapper(BaseParallelWrapper):
         """The wrapped env's own action space of ``agent`` (what A_t lives in)."""
         return self.env.action_space(agent)
 
-    def split_observation(self, agent: str, obs: Any) -> tuple[np.ndarray, np.ndarray]:
+    def split_observation(self, agent: str, obs: Any) -> tuple[Any, np.ndarray]:
         """Split a FoRL observation into (flattened env observation, feedback part of eq. 7)."""
         st = self._state[agent]
         if st.dict_obs:
@@ -255,8 +261,10 @@ class FoRLWrapper(BaseParallelWrapper):
         live = self.env.agents
         for agent in actions:
             if agent not in live:
-                raise KeyError(f"actions for agents {[a for a in actions if a not in live]} that are not live; "
-                               f"live agents: {list(live)}")
+                raise KeyError(
+                    f"actions for agents {[a for a in actions if a not in live]} that are not live; "
+                    f"live agents: {list(live)}"
+                )
         env_actions = dict(actions)
         announced: list[tuple[str, _AgentState, Any, Any, np.ndarray, np.ndarray | None]] = []
         for agent, st in self._state.items():
@@ -305,7 +313,7 @@ class FoRLWrapper(BaseParallelWrapper):
         """S_t ⊕ feedback(forecasts) (eq. 7) in the agent's observation layout."""
         if st.flat:
             out = np.zeros(st.obs_dim, dtype=st.obs_dtype)
-            d = st.env_obs_size
+            d = int(st.env_obs_size or 0)
             out[:d] = obs if st.flat_box_obs else spaces.flatten(st.env_obs_space, obs)
             st.layout.write_feedback(out, d, forecasts)  # forecasts: the ledger-ready ints / (L-1, d)
             return out
@@ -324,7 +332,9 @@ class FoRLWrapper(BaseParallelWrapper):
         """The probability of each announced element as an array (L,), validated."""
         probs = np.asarray(probabilities, dtype=np.float64).reshape(-1)
         if probs.shape != (self.horizon,) or not np.all((probs >= 0) & (probs <= 1)):
-            raise ValueError(f"probabilities for {agent!r} must be {self.horizon} values in [0, 1], got {probabilities!r}")
+            raise ValueError(
+                f"probabilities for {agent!r} must be {self.horizon} values in [0, 1], got {probabilities!r}"
+            )
         return probs
 
     def _publish(self, agent: str, st: _AgentState, full: np.ndarray, probs: np.ndarray | None) -> None:
@@ -348,7 +358,9 @@ def _make_spec(spec: ForecastSpec | None, fields: dict[str, Any]) -> ForecastSpe
     known = {f.name for f in dataclasses.fields(ForecastSpec)}
     unknown = sorted(set(fields) - known)
     if unknown:
-        raise TypeError(f"FoRLWrapper got unexpected keyword arguments {unknown}; ForecastSpec fields are {sorted(known)}")
+        raise TypeError(
+            f"FoRLWrapper got unexpected keyword arguments {unknown}; ForecastSpec fields are {sorted(known)}"
+        )
     return ForecastSpec(**fields)
 
 

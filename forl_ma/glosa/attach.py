@@ -25,7 +25,8 @@ the fleet's counters as ``glosa_*``).
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from forl_ma.envs.tsc.metrics import summarize
 from forl_ma.glosa.config import GlosaConfig
@@ -56,8 +57,9 @@ class GlosaSystem:
         episode: episodes started so far.
     """
 
-    def __init__(self, env, config: GlosaConfig | Mapping[str, Any] | None = None,
-                 channel: RecordingChannel | None = None):
+    def __init__(
+        self, env, config: GlosaConfig | Mapping[str, Any] | None = None, channel: RecordingChannel | None = None
+    ):
         cfg = GlosaConfig.coerce(config) if config is not None else GlosaConfig()
         for name in ("signals", "add_step_listener", "add_reset_listener", "delta_t"):
             if not hasattr(env, name):
@@ -82,15 +84,18 @@ class GlosaSystem:
                 kind = "program" if external else "auto"
             if kind == "program":
                 if not external:
-                    raise ValueError(f"GLOSA publisher 'program' for {tls!r} needs the light run by SUMO "
-                                     f"(sumo_programs={{{tls!r}: 'static'|'actuated'}})")
+                    raise ValueError(
+                        f"GLOSA publisher 'program' for {tls!r} needs the light run by SUMO "
+                        f"(sumo_programs={{{tls!r}: 'static'|'actuated'}})"
+                    )
                 self.plans[tls] = SumoProgramPlan(tls, external, ts.link_lanes)
             elif kind in ("auto", "current"):
                 self.publishers[tls] = CurrentActionPublisher(tls, ts, auto=kind == "auto")
             elif kind == "fixed_time":
                 self.publishers[tls] = FixedTimePublisher(tls, ts, steps=cfg.plan_steps)
-        self.fleet = GlosaFleet(cfg, signals, self.channel, self.lights,
-                                plans={t: p for t, p in self.plans.items() if t in self.lights})
+        self.fleet = GlosaFleet(
+            cfg, signals, self.channel, self.lights, plans={t: p for t, p in self.plans.items() if t in self.lights}
+        )
         self.episode = 0
         self._start = 0.0
         env.add_reset_listener(self._on_reset)
@@ -154,8 +159,9 @@ def glosa_channel(config: GlosaConfig | Mapping[str, Any] | None = None) -> Reco
     return RecordingChannel(cfg.delivery_stages())
 
 
-def attach_glosa(env, config: GlosaConfig | Mapping[str, Any] | None = None,
-                 channel: RecordingChannel | None = None) -> GlosaSystem:
+def attach_glosa(
+    env, config: GlosaConfig | Mapping[str, Any] | None = None, channel: RecordingChannel | None = None
+) -> GlosaSystem:
     """Enable GLOSA on ``env`` (a :class:`~forl_ma.envs.tsc.TSCParallelEnv`, not yet reset or
     between episodes).
 

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 from forl_ma.channels import ConfidenceFilter, DeliveryStage, HorizonCap, Latency, Loss
 
@@ -103,8 +104,11 @@ class GlosaConfig:
                 x = float(value)
             except (TypeError, ValueError):
                 raise TypeError(f"GlosaConfig.{name} must be a number, got {value!r}") from None
-            if math.isnan(x) or (low is not None and (x < low or (strict and x == low))) or (
-                    high is not None and x > high):
+            if (
+                math.isnan(x)
+                or (low is not None and (x < low or (strict and x == low)))
+                or (high is not None and x > high)
+            ):
                 bound = f"{'>' if strict else '>='} {low}" + (f" and <= {high}" if high is not None else "")
                 raise ValueError(f"GlosaConfig.{name} must be {bound}, got {value!r}")
             setattr(self, name, x)
@@ -125,11 +129,13 @@ class GlosaConfig:
         num("loss", 0.0, 1.0)
         if self.confidence_tau is not None:
             num("confidence_tau", 0.0, 1.0)
-        if self.horizon_cap is not None and (isinstance(self.horizon_cap, bool) or int(self.horizon_cap) != self.horizon_cap
-                                             or self.horizon_cap < 1):
+        if self.horizon_cap is not None and (
+            isinstance(self.horizon_cap, bool) or int(self.horizon_cap) != self.horizon_cap or self.horizon_cap < 1
+        ):
             raise ValueError(f"GlosaConfig.horizon_cap must be an integer >= 1 or None, got {self.horizon_cap!r}")
-        if self.plan_steps is not None and (isinstance(self.plan_steps, bool) or int(self.plan_steps) != self.plan_steps
-                                            or self.plan_steps < 1):
+        if self.plan_steps is not None and (
+            isinstance(self.plan_steps, bool) or int(self.plan_steps) != self.plan_steps or self.plan_steps < 1
+        ):
             raise ValueError(f"GlosaConfig.plan_steps must be an integer >= 1 or None, got {self.plan_steps!r}")
         if isinstance(self.seed, bool) or int(self.seed) != self.seed:
             raise ValueError(f"GlosaConfig.seed must be an integer, got {self.seed!r}")
@@ -137,7 +143,9 @@ class GlosaConfig:
         if self.on_wrong not in ON_WRONG:
             raise ValueError(f"GlosaConfig.on_wrong must be one of {ON_WRONG}, got {self.on_wrong!r}")
         if self.default_publisher not in PUBLISHER_KINDS:
-            raise ValueError(f"GlosaConfig.default_publisher must be one of {PUBLISHER_KINDS}, got {self.default_publisher!r}")
+            raise ValueError(
+                f"GlosaConfig.default_publisher must be one of {PUBLISHER_KINDS}, got {self.default_publisher!r}"
+            )
         if not isinstance(self.publishers, Mapping):
             raise TypeError(f"GlosaConfig.publishers must be a dict {{tls_id: kind}}, got {self.publishers!r}")
         self.publishers = dict(self.publishers)
@@ -151,7 +159,7 @@ class GlosaConfig:
 
     # ------------------------------------------------------------ conversions
     @classmethod
-    def coerce(cls, value: "GlosaConfig | Mapping[str, Any] | None") -> "GlosaConfig | None":
+    def coerce(cls, value: GlosaConfig | Mapping[str, Any] | None) -> GlosaConfig | None:
         """``None`` → None, a config → itself, a dict → ``GlosaConfig(**dict)`` (unknown keys
         raise ``TypeError`` naming them and the known ones)."""
         if value is None or isinstance(value, cls):

@@ -28,16 +28,17 @@ vehicles released) until a newer one arrives.
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from traci import constants as tc
 
-from forl_ma.glosa.spat import SignalProgram, SpatTimeline, state_green
-from forl_ma.glosa.signal_view import SignalView
 from forl_ma.glosa.advisory import advisory_unchecked
 from forl_ma.glosa.config import GlosaConfig
 from forl_ma.glosa.publishers import SumoProgramPlan
+from forl_ma.glosa.signal_view import SignalView
+from forl_ma.glosa.spat import SignalProgram, SpatTimeline, state_green
 
 __all__ = ["GlosaFleet", "RECEIVER_ID"]
 
@@ -59,8 +60,9 @@ class GlosaFleet:
         receiver: channel receiver id.
     """
 
-    def __init__(self, config: GlosaConfig, signals: Mapping[str, Any], channel, lights, plans=None,
-                 receiver: str = RECEIVER_ID):
+    def __init__(
+        self, config: GlosaConfig, signals: Mapping[str, Any], channel, lights, plans=None, receiver: str = RECEIVER_ID
+    ):
         self.config = config
         self.signals = dict(signals)
         self.lights = tuple(lights)
@@ -72,8 +74,9 @@ class GlosaFleet:
             if tls in self.plans:
                 continue
             ts = self.signals[tls]
-            self.views[tls] = SignalView(SignalProgram(ts.green_phases, ts.yellow_time, ts.all_red_time,
-                                                       ts.delta_t, ts.link_lanes))
+            self.views[tls] = SignalView(
+                SignalProgram(ts.green_phases, ts.yellow_time, ts.all_red_time, ts.delta_t, ts.link_lanes)
+            )
         # an int previous green is exact only if a transition never spans a decision
         self._exact_prev = {tls: ts.yellow_time + ts.all_red_time <= ts.delta_t for tls, ts in self.signals.items()}
         if self.views:
@@ -105,9 +108,16 @@ class GlosaFleet:
         #: ``messages`` (forecast messages taken) and ``delivered_steps`` (their summed horizon:
         #: ``delivered_steps / messages`` is the mean delivered L after horizon cap / confidence
         #: filter).
-        self.stats: dict[str, float] = {"advised_vehicle_s": 0, "released": 0, "wrong_forecast_s": 0,
-                                        "min_message_age_s": math.inf, "equipped": 0, "departed": 0,
-                                        "messages": 0, "delivered_steps": 0}
+        self.stats: dict[str, float] = {
+            "advised_vehicle_s": 0,
+            "released": 0,
+            "wrong_forecast_s": 0,
+            "min_message_age_s": math.inf,
+            "equipped": 0,
+            "departed": 0,
+            "messages": 0,
+            "delivered_steps": 0,
+        }
         if now is not None:
             self._note_greens(float(now))
 
@@ -209,8 +219,15 @@ class GlosaFleet:
             link_tl = links.get(key)
             if link_tl is None:
                 link_tl = links[key] = tl.links[idx].tolist()
-            target = advisory_unchecked(max(0.0, v), max(0.0, float(dist)), link_tl, v_min=min(v_min, vmax),
-                                        v_max=vmax, a_max=a_max, horizon=horizon)
+            target = advisory_unchecked(
+                max(0.0, v),
+                max(0.0, float(dist)),
+                link_tl,
+                v_min=min(v_min, vmax),
+                v_max=vmax,
+                a_max=a_max,
+                horizon=horizon,
+            )
             if target >= vmax - 1e-6:
                 self._release(vehicle, vid)
                 continue

@@ -23,7 +23,7 @@ so (:data:`forl_ma.glosa.config.PUBLISHER_KINDS`).
 from __future__ import annotations
 
 import math
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -173,15 +173,17 @@ class SumoProgramPlan:
                 cycle = sum(d for _, d in self._phases)
                 self._cycle = cycle if float(cycle).is_integer() and cycle > 0 else None
                 if self._cycle is not None:  # one window of cycle + seconds, sliced per second
-                    self._window = program_timeline(self._phases, now=self._offset, seconds=int(cycle) + self.seconds,
-                                                    offset=self._offset).links
+                    self._window = program_timeline(
+                        self._phases, now=self._offset, seconds=int(cycle) + self.seconds, offset=self._offset
+                    ).links
             k = (now - self._offset) % self._cycle if self._cycle is not None else None
             if k is not None and abs(k - round(k)) < 1e-9:
                 k = int(round(k)) % int(self._cycle)
-                out = SpatTimeline(now, self._window[:, k:k + self.seconds], self.link_lanes)
+                out = SpatTimeline(now, self._window[:, k : k + self.seconds], self.link_lanes)
             else:
-                out = program_timeline(self._phases, now=now, seconds=self.seconds, offset=self._offset,
-                                       link_lanes=self.link_lanes)
+                out = program_timeline(
+                    self._phases, now=now, seconds=self.seconds, offset=self._offset, link_lanes=self.link_lanes
+                )
         else:
             tl = conn.trafficlight
             remaining = max(0.0, float(tl.getNextSwitch(self.tls_id)) - now)
@@ -189,8 +191,14 @@ class SumoProgramPlan:
             if remaining <= 0.0:
                 out = SpatTimeline(now, _empty(len(state)), self.link_lanes)
             else:
-                out = program_timeline([(state, remaining)], now=now, seconds=self.seconds, offset=now,
-                                       cyclic=False, link_lanes=self.link_lanes)
+                out = program_timeline(
+                    [(state, remaining)],
+                    now=now,
+                    seconds=self.seconds,
+                    offset=now,
+                    cyclic=False,
+                    link_lanes=self.link_lanes,
+                )
         self._cache = (now, out)
         return out
 

@@ -74,7 +74,7 @@ class SignalView:
         else:
             self.previous_action = self._history_before(message.time)
         self.message = message
-        self._recent = (self._recent + [message])[-(self._depth + 1):]
+        self._recent = (self._recent + [message])[-(self._depth + 1) :]
         self._cache = None
         return True
 
@@ -108,8 +108,6 @@ class SignalView:
             empty.setflags(write=False)
             out = SpatTimeline(now, empty, self.program.link_lanes)
         else:
-            out = forecast_timeline(
-                self.message, self.program, now=now, previous_action=self.previous_action
-            )
+            out = forecast_timeline(self.message, self.program, now=now, previous_action=self.previous_action)
         self._cache = (now, out)
         return out

@@ -21,8 +21,8 @@ information covers (``T = floor(end - now)``); nothing is padded beyond it.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -247,9 +247,9 @@ class SpatTimeline:
             raise ValueError("this timeline has no link → lane mapping (give SignalProgram.link_lanes)")
         if not isinstance(lane, str):
             raise ValueError(f"lane must be a lane id string, got {lane!r}")
-        idx = [i for i, l in enumerate(self.link_lanes) if l == lane]
+        idx = [i for i, link_lane in enumerate(self.link_lanes) if link_lane == lane]
         if not idx:
-            known = sorted({l for l in self.link_lanes if l is not None})
+            known = sorted({link_lane for link_lane in self.link_lanes if link_lane is not None})
             raise ValueError(f"lane {lane!r} is not controlled by this light; lanes: {known}")
         rows = self.links[idx]
         if rule == "all":

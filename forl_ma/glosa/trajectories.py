@@ -47,7 +47,9 @@ class TrajectoryRecorder:
             if not nxt or nxt[0][0] != self.tls_id or nxt[0][2] > self.range_m:
                 continue
             _, idx, dist, _ = nxt[0]
-            self.rows.append((now, vid, int(idx), float(dist), float(veh.getSpeed(vid)), bool(equipped.get(vid, False))))
+            self.rows.append(
+                (now, vid, int(idx), float(dist), float(veh.getSpeed(vid)), bool(equipped.get(vid, False)))
+            )
         self.states.append((now, conn.trafficlight.getRedYellowGreenState(self.tls_id)))
 
     def link_rows(self, links) -> list[tuple]:
@@ -61,9 +63,14 @@ def approach_links(link_lanes, approach: str) -> list[int]:
     return [i for i, lane in enumerate(link_lanes) if lane is not None and lane.rsplit("_", 1)[0] == approach]
 
 
-def plot_time_space(recorders: dict[str, TrajectoryRecorder], path: str, link_index,
-                    t_window: tuple[float, float] | None = None, title: str = "",
-                    signal_link: int | None = None) -> str:
+def plot_time_space(
+    recorders: dict[str, TrajectoryRecorder],
+    path: str,
+    link_index,
+    t_window: tuple[float, float] | None = None,
+    title: str = "",
+    signal_link: int | None = None,
+) -> str:
     """One panel per recorder: distance to the stop line [m] over time [s] of the vehicles
     heading for ``link_index`` (an int, or a collection such as every link of one approach),
     points coloured by speed [m/s] (equipped vehicles ``o``, unequipped ``x``), and the state

@@ -11,6 +11,8 @@ Quick use::
     print(format_table(report))
 """
 
+import importlib
+
 from forl_ma.probes.metrics import (
     acc_seq,
     bits_per_action,
@@ -28,33 +30,67 @@ __all__ = [
     "valid_starts",
     "variable_length_forecast",
     # lazily imported (torch / gymnasium):
-    "ActionSpec", "AgentTrajectories", "ProbeDataset", "save_dataset", "load_dataset",
-    "ProbePolicy", "PolicyOutput", "SB3Policy", "CallablePolicy", "as_probe_policy",
-    "record_dataset", "record_split",
-    "SAP", "WMU", "TransformerConfig", "lipschitz_proxy", "state_visitation_test", "nearest_neighbours",
-    "ProbeConfig", "probe_agent", "probe_dataset", "format_table", "write_report",
-    "ControllerPolicy", "load_target", "ProbeTarget", "probe_target",
+    "ActionSpec",
+    "AgentTrajectories",
+    "ProbeDataset",
+    "save_dataset",
+    "load_dataset",
+    "ProbePolicy",
+    "PolicyOutput",
+    "SB3Policy",
+    "CallablePolicy",
+    "as_probe_policy",
+    "record_dataset",
+    "record_split",
+    "SAP",
+    "WMU",
+    "TransformerConfig",
+    "lipschitz_proxy",
+    "state_visitation_test",
+    "nearest_neighbours",
+    "ProbeConfig",
+    "probe_agent",
+    "probe_dataset",
+    "format_table",
+    "write_report",
+    "ControllerPolicy",
+    "load_target",
+    "ProbeTarget",
+    "probe_target",
 ]
 
 _LAZY = {
-    "ActionSpec": "dataset", "AgentTrajectories": "dataset", "ProbeDataset": "dataset",
-    "save_dataset": "dataset", "load_dataset": "dataset",
-    "ProbePolicy": "policies", "PolicyOutput": "policies", "SB3Policy": "policies",
-    "CallablePolicy": "policies", "as_probe_policy": "policies",
-    "record_dataset": "recording", "record_split": "recording",
-    "SAP": "sap", "WMU": "wmu", "TransformerConfig": "transformer",
+    "ActionSpec": "dataset",
+    "AgentTrajectories": "dataset",
+    "ProbeDataset": "dataset",
+    "save_dataset": "dataset",
+    "load_dataset": "dataset",
+    "ProbePolicy": "policies",
+    "PolicyOutput": "policies",
+    "SB3Policy": "policies",
+    "CallablePolicy": "policies",
+    "as_probe_policy": "policies",
+    "record_dataset": "recording",
+    "record_split": "recording",
+    "SAP": "sap",
+    "WMU": "wmu",
+    "TransformerConfig": "transformer",
     "lipschitz_proxy": "lipschitz",
-    "state_visitation_test": "state_visitation", "nearest_neighbours": "state_visitation",
-    "ProbeConfig": "report", "probe_agent": "report", "probe_dataset": "report",
-    "format_table": "report", "write_report": "report",
-    "ControllerPolicy": "policies", "load_target": "loading", "ProbeTarget": "loading",
+    "state_visitation_test": "state_visitation",
+    "nearest_neighbours": "state_visitation",
+    "ProbeConfig": "report",
+    "probe_agent": "report",
+    "probe_dataset": "report",
+    "format_table": "report",
+    "write_report": "report",
+    "ControllerPolicy": "policies",
+    "load_target": "loading",
+    "ProbeTarget": "loading",
     "probe_target": "pipeline",
 }
 
 
 def __getattr__(name):
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(f"forl_ma.probes.{_LAZY[name]}"), name)
     raise AttributeError(f"module 'forl_ma.probes' has no attribute {name!r}")

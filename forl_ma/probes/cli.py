@@ -20,6 +20,11 @@ import argparse
 import time
 from pathlib import Path
 
+from forl_ma.probes.loading import load_target
+from forl_ma.probes.pipeline import probe_target, target_key
+from forl_ma.probes.report import ProbeConfig, format_table, write_report
+from forl_ma.probes.state_visitation import state_visitation_test
+from forl_ma.probes.transformer import TransformerConfig
 from forl_ma.utils.cli_args import json_object
 
 __all__ = ["add_probe_parser", "run_probe"]
@@ -40,8 +45,12 @@ def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
         help="forecastability probes (IF, SAP, SAP_IS, WMU, Q, C) for runs, model zips or controllers",
         description=__doc__.split("\n\n")[0],
     )
-    p.add_argument("targets", nargs="+", metavar="RUN_OR_CONTROLLER",
-                   help="run folder (config.json + checkpoints/), SB3 model .zip (--trust-pickle), or controller:NAME")
+    p.add_argument(
+        "targets",
+        nargs="+",
+        metavar="RUN_OR_CONTROLLER",
+        help="run folder (config.json + checkpoints/), SB3 model .zip (--trust-pickle), or controller:NAME",
+    )
     p.add_argument("--env", default=None, help="env name or import path (needed for model zips and controllers)")
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON object of env options")
     p.add_argument("--horizons", type=_positive, nargs="+", default=[2, 5, 10], help="forecast horizons h")
@@ -59,14 +68,23 @@ def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
     p.add_argument("--no-q", action="store_true")
     p.add_argument("--q-sigma", type=float, default=0.05, help="Q neighbourhood: noise of sigma x state std")
     p.add_argument("--q-samples", type=_positive, default=2000)
-    p.add_argument("--trust-pickle", action="store_true",
-                   help="also read SB3 .zip models (unpickling runs code: only your own files)")
+    p.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="also read SB3 .zip models (unpickling runs code: only your own files)",
+    )
     p.add_argument("--forl-horizon", type=int, default=None, help="FoRL L for a continuous model zip")
-    p.add_argument("--dataset-dir", default=None,
-                   help="folder for recorded datasets (one sub-folder per target, named by a content hash of "
-                        "its config and weights; reused when present)")
-    p.add_argument("--state-visitation", action="store_true",
-                   help="with two targets: Table 2 test, SAP_IS of target 1 on the subset matched to target 2")
+    p.add_argument(
+        "--dataset-dir",
+        default=None,
+        help="folder for recorded datasets (one sub-folder per target, named by a content hash of "
+        "its config and weights; reused when present)",
+    )
+    p.add_argument(
+        "--state-visitation",
+        action="store_true",
+        help="with two targets: Table 2 test, SAP_IS of target 1 on the subset matched to target 2",
+    )
     p.add_argument("--threads", type=int, default=1, help="torch threads")
     p.add_argument("--out", default="results/probe", help="output folder for probe_report.json/.csv")
     p.add_argument("--no-progress", action="store_true")
@@ -77,21 +95,21 @@ def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
 def run_probe(args: argparse.Namespace) -> int:
     """Run the probes named by ``args`` (see :func:`add_probe_parser`); returns 0. Bad input
     raises (``forl-ma``'s error boundary turns it into one line and exit status 2)."""
-    import torch
-
-    from forl_ma.probes.loading import load_target
-    from forl_ma.probes.pipeline import probe_target, target_key
-    from forl_ma.probes.report import ProbeConfig, format_table, write_report
-    from forl_ma.probes.state_visitation import state_visitation_test
-    from forl_ma.probes.transformer import TransformerConfig
+    import torch  # optional heavy dependency: only a probe run needs it
 
     torch.set_num_threads(max(1, args.threads))
     cfg = ProbeConfig(
         horizons=tuple(sorted(set(args.horizons))),
-        model=TransformerConfig(max_epochs=args.epochs, patience=args.patience, max_seconds=args.max_train_seconds,
-                                seed=args.seed),
-        sap=not args.no_sap, sap_is=not args.no_sap_is, wmu=not args.no_wmu, q=not args.no_q,
-        q_sigma=args.q_sigma, q_samples=args.q_samples, progress=not args.no_progress,
+        model=TransformerConfig(
+            max_epochs=args.epochs, patience=args.patience, max_seconds=args.max_train_seconds, seed=args.seed
+        ),
+        sap=not args.no_sap,
+        sap_is=not args.no_sap_is,
+        wmu=not args.no_wmu,
+        q=not args.no_q,
+        q_sigma=args.q_sigma,
+        q_samples=args.q_samples,
+        progress=not args.no_progress,
     )
     if args.state_visitation and len(args.targets) != 2:
         raise ValueError("--state-visitation needs exactly two targets (A, B)")
@@ -99,18 +117,40 @@ def run_probe(args: argparse.Namespace) -> int:
     rows, datasets, t0 = [], [], time.perf_counter()
     try:
         for i, tgt in enumerate(args.targets):
-            target = load_target(tgt, env_name=args.env, env_kwargs=args.env_kwargs, forl=forl,
-                                 deterministic=not args.stochastic, trust_pickle=args.trust_pickle)
+            target = load_target(
+                tgt,
+                env_name=args.env,
+                env_kwargs=args.env_kwargs,
+                forl=forl,
+                deterministic=not args.stochastic,
+                trust_pickle=args.trust_pickle,
+            )
             if any(t.label == target.label for t, _ in datasets):
                 target.label = f"{target.label}#{i}"
-            ds_dir = None if args.dataset_dir is None else (
-                Path(args.dataset_dir) / f"{target.label.replace('/', '_')}-{target_key(target, not args.stochastic)[:16]}")
-            report, ds = probe_target(target, cfg, args.train, args.val, args.test, seed=args.seed,
-                                      dataset_dir=ds_dir, deterministic=not args.stochastic)
+            ds_dir = (
+                None
+                if args.dataset_dir is None
+                else (
+                    Path(args.dataset_dir)
+                    / f"{target.label.replace('/', '_')}-{target_key(target, not args.stochastic)[:16]}"
+                )
+            )
+            report, ds = probe_target(
+                target,
+                cfg,
+                args.train,
+                args.val,
+                args.test,
+                seed=args.seed,
+                dataset_dir=ds_dir,
+                deterministic=not args.stochastic,
+            )
             rows.extend(report["rows"])
             datasets.append((target, ds))
-        full = {"rows": rows, "meta": {"targets": args.targets, "config": report["meta"]["config"],
-                                       "seconds": time.perf_counter() - t0}}
+        full = {
+            "rows": rows,
+            "meta": {"targets": args.targets, "config": report["meta"]["config"], "seconds": time.perf_counter() - t0},
+        }
         if args.state_visitation:
             (ta, da), (tb, db) = datasets
             sv = {}
@@ -118,9 +158,15 @@ def run_probe(args: argparse.Namespace) -> int:
                 if agent not in db.agents:
                     continue
                 sv[agent] = state_visitation_test(
-                    da.get("train", agent), da.get("val", agent), da.get("test", agent),
-                    db.get("test", agent), da.action_specs[agent], cfg.horizons,
-                    use_hidden=da.get("train", agent).hidden is not None, cfg=cfg.model, progress=cfg.progress,
+                    da.get("train", agent),
+                    da.get("val", agent),
+                    da.get("test", agent),
+                    db.get("test", agent),
+                    da.action_specs[agent],
+                    cfg.horizons,
+                    use_hidden=da.get("train", agent).hidden is not None,
+                    cfg=cfg.model,
+                    progress=cfg.progress,
                 )
             full["state_visitation"] = {"A": ta.label, "B": tb.label, "per_agent": sv}
     finally:
@@ -131,11 +177,10 @@ def run_probe(args: argparse.Namespace) -> int:
     if "state_visitation" in full:
         s = full["state_visitation"]
         for agent, r in s["per_agent"].items():
-            line = "  ".join(f"h={h}: full {100 * r['full'][h]:.1f}% / matched {100 * r['matched'][h]:.1f}%"
-                             for h in cfg.horizons)
+            line = "  ".join(
+                f"h={h}: full {100 * r['full'][h]:.1f}% / matched {100 * r['matched'][h]:.1f}%" for h in cfg.horizons
+            )
             print(f"state visitation ({r['variant']} on {s['A']}, matched to {s['B']}) {agent}: {line}")
     js, cs = write_report(full, Path(args.out) / "probe_report.json")
     print(f"wrote {js} and {cs}")
     return 0
-
-

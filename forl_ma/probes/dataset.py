@@ -9,6 +9,7 @@ On-disk layout of a dataset folder::
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 from dataclasses import dataclass, field, fields
@@ -19,7 +20,15 @@ import numpy as np
 from forl_ma.forl.layout import PrimitiveAction
 from forl_ma.utils.io import atomic_writer, to_json_text
 
-__all__ = ["ActionSpec", "PrimitiveAction", "AgentTrajectories", "ProbeDataset", "save_dataset", "load_dataset", "history_index"]
+__all__ = [
+    "ActionSpec",
+    "PrimitiveAction",
+    "AgentTrajectories",
+    "ProbeDataset",
+    "save_dataset",
+    "load_dataset",
+    "history_index",
+]
 
 SPLITS = ("train", "val", "test")
 
@@ -77,7 +86,7 @@ class AgentTrajectories:
     def arrays(self) -> dict[str, np.ndarray]:
         return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
 
-    def subset(self, index: np.ndarray) -> "AgentTrajectories":
+    def subset(self, index: np.ndarray) -> AgentTrajectories:
         return AgentTrajectories(**{k: v[index] for k, v in self.arrays().items()})
 
     def require_nonempty(self, what: str = "dataset") -> None:
@@ -105,6 +114,10 @@ class ProbeDataset:
         return self.splits[split][agent]
 
 
+def _write_npz(fh, payload: dict) -> None:
+    np.savez_compressed(fh, **payload)
+
+
 def save_dataset(ds: ProbeDataset, folder: str | os.PathLike) -> Path:
     """Write ``ds`` into ``folder`` (created): one compressed npz per split and manifest.json.
     Each file is written to a temp file and moved into place with ``os.replace``; the manifest
@@ -128,7 +141,7 @@ def save_dataset(ds: ProbeDataset, folder: str | os.PathLike) -> Path:
             for k, v in arrs.items():
                 payload[f"a{i}__{k}"] = v
             info[a] = {"steps": len(per_agent[a]), "episodes": per_agent[a].n_episodes, "fields": sorted(arrs)}
-        atomic_writer(folder / f"{split}.npz", lambda fh: np.savez_compressed(fh, **payload))
+        atomic_writer(folder / f"{split}.npz", functools.partial(_write_npz, payload=payload))
         manifest["splits"][split] = info
     text = to_json_text(manifest).encode()
     atomic_writer(folder / "manifest.json", lambda fh: fh.write(text))
@@ -150,7 +163,7 @@ def load_dataset(folder: str | os.PathLike) -> ProbeDataset:
             per_agent = {}
             for i, a in enumerate(agents):
                 prefix = f"a{i}__"
-                arrs = {k[len(prefix):]: z[k] for k in z.files if k.startswith(prefix)}
+                arrs = {k[len(prefix) :]: z[k] for k in z.files if k.startswith(prefix)}
                 if arrs:
                     per_agent[a] = AgentTrajectories(**arrs)
             splits[split] = per_agent

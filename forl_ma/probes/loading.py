@@ -7,8 +7,9 @@ Accepted targets:
   :func:`~forl_ma.envs.spec.build_env` (``env_kwargs`` override the run's options); one
   parameter-shared :class:`~forl_ma.probes.policies.SB3Policy` serves every agent;
 * a model ``.zip`` saved by SB3 (``PPO``/``FoRLPPO``): needs ``env_name`` (a registered name
-  or an import path) and ``trust_pickle`` (reading it unpickles it); a MultiDiscrete action space (or explicit ``forl`` options) means a FoRL
-  model, whose env gets the forecast spec ``ForecastSpec(horizon=len(nvec), **forl)``;
+  or an import path) and ``trust_pickle`` (reading it unpickles it); a MultiDiscrete action
+  space (or explicit ``forl`` options) means a FoRL model, whose env gets the forecast spec
+  ``ForecastSpec(horizon=len(nvec), **forl)``;
 * ``controller:NAME`` (NAME a key of ``forl_ma.envs.tsc.controllers.CONTROLLERS``, e.g.
   ``fixed_time``, ``max_pressure``): one scripted controller per signal of ``env_name``.
 """
@@ -81,8 +82,12 @@ def load_target(
         env = build_env(spec)
         ctrls = C.make_controllers(env, kind)
         pols = {a: ControllerPolicy(c, name=kind) for a, c in ctrls.items()}
-        return ProbeTarget(label or kind, env, pols, {"kind": "controller", "controller": kind, "env": spec.label,
-                                                      "env_kwargs": dict(spec.kwargs)})
+        return ProbeTarget(
+            label or kind,
+            env,
+            pols,
+            {"kind": "controller", "controller": kind, "env": spec.label, "env_kwargs": dict(spec.kwargs)},
+        )
     path = Path(target)
     if path.is_dir():
         config, model = load_run(path, trust_pickle=trust_pickle)
@@ -113,7 +118,12 @@ def load_target(
             forecast = ForecastSpec(**{"kappa": 0.0, **opts})
         env = build_env(EnvSpec(env_name, kwargs=env_kwargs, forecast=forecast))
         pol = SB3Policy(model, deterministic=deterministic, name=path.stem)
-        return ProbeTarget(label or path.stem, env, {a: pol for a in env.possible_agents},
-                           {"kind": "model", "path": str(path), "env": env_name, "forl": forl})
-    raise FileNotFoundError(f"{target!r} is neither a run folder (config.json + checkpoints/), a model .zip, "
-                            "nor controller:NAME")
+        return ProbeTarget(
+            label or path.stem,
+            env,
+            {a: pol for a in env.possible_agents},
+            {"kind": "model", "path": str(path), "env": env_name, "forl": forl},
+        )
+    raise FileNotFoundError(
+        f"{target!r} is neither a run folder (config.json + checkpoints/), a model .zip, nor controller:NAME"
+    )

@@ -23,8 +23,9 @@ def target_key(target: ProbeTarget, deterministic: bool = True) -> str:
     same data; a renamed or copied run keeps its key, a retrained one with the same folder
     name gets a new one."""
     info = {k: v for k, v in target.info.items() if k not in ("path", "run")}
-    digest = hashlib.sha256(json.dumps({"info": info, "deterministic": bool(deterministic)}, sort_keys=True,
-                                       default=str).encode())
+    digest = hashlib.sha256(
+        json.dumps({"info": info, "deterministic": bool(deterministic)}, sort_keys=True, default=str).encode()
+    )
     path = target.info.get("path")
     if path is not None:
         path = Path(path)
@@ -57,13 +58,25 @@ def dataset_for(
     if dataset_dir is not None and (Path(dataset_dir) / "manifest.json").exists():
         ds = load_dataset(dataset_dir)
         m = ds.meta
-        if (m.get("sizes") == {"train": n_train, "val": n_val, "test": n_test} and m.get("seed") == seed
-                and m.get("target_key") == key):
+        if (
+            m.get("sizes") == {"train": n_train, "val": n_val, "test": n_test}
+            and m.get("seed") == seed
+            and m.get("target_key") == key
+        ):
             print(f"reusing recorded dataset {dataset_dir}", file=sys.stderr)
             return ds
         print(f"dataset in {dataset_dir} is of another target or has other sizes/seed; recording anew", file=sys.stderr)
-    ds = record_dataset(target.env, target.policies, n_train, n_val, n_test, seed=seed, progress=progress,
-                        deterministic=deterministic, meta={"target": target.label, "target_info": target.info, "target_key": key})
+    ds = record_dataset(
+        target.env,
+        target.policies,
+        n_train,
+        n_val,
+        n_test,
+        seed=seed,
+        progress=progress,
+        deterministic=deterministic,
+        meta={"target": target.label, "target_info": target.info, "target_key": key},
+    )
     if dataset_dir is not None:
         save_dataset(ds, dataset_dir)
     return ds

@@ -16,9 +16,19 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
+from stable_baselines3.common.distributions import (
+    CategoricalDistribution,
+    DiagGaussianDistribution,
+    MultiCategoricalDistribution,
+)
 
 __all__ = [
-    "PolicyOutput", "ProbePolicy", "SB3Policy", "CallablePolicy", "ControllerPolicy", "as_probe_policy",
+    "PolicyOutput",
+    "ProbePolicy",
+    "SB3Policy",
+    "CallablePolicy",
+    "ControllerPolicy",
+    "as_probe_policy",
     "stack_observations",
 ]
 
@@ -90,12 +100,6 @@ class SB3Policy(ProbePolicy):
         self.policy.set_training_mode(False)
 
     def act(self, obs: np.ndarray, infos: list[dict] | None = None) -> PolicyOutput:
-        from stable_baselines3.common.distributions import (
-            CategoricalDistribution,
-            DiagGaussianDistribution,
-            MultiCategoricalDistribution,
-        )
-
         th = self._torch
         pol = self.policy
         obs = _as_policy_input(pol.observation_space, obs)

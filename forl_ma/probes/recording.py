@@ -21,7 +21,6 @@ import time
 from collections.abc import Mapping
 
 import numpy as np
-
 from tqdm.auto import tqdm
 
 from forl_ma.forl.layout import PrimitiveAction
@@ -132,9 +131,18 @@ def record_split(
                 if out.mean is not None:
                     mean = np.asarray(out.mean[j], dtype=np.float32).reshape(-1)[: spec.dim]
                 hidden = None if out.hidden is None else np.asarray(out.hidden[j], dtype=np.float32)
-                bufs[a].add(obs=env_obs, actions=executed, episode=np.int64(step.episode), t=np.int64(step.t),
-                            policy_obs=policy_obs, forecasts=forecast, forecast_probs=fprobs, probs=probs,
-                            action_mean=mean, hidden=hidden)
+                bufs[a].add(
+                    obs=env_obs,
+                    actions=executed,
+                    episode=np.int64(step.episode),
+                    t=np.int64(step.t),
+                    policy_obs=policy_obs,
+                    forecasts=forecast,
+                    forecast_probs=fprobs,
+                    probs=probs,
+                    action_mean=mean,
+                    hidden=hidden,
+                )
             bar.update(1)
     finally:
         bar.close()
@@ -166,8 +174,13 @@ def record_dataset(
     for name, n in (("train", n_train), ("val", n_val), ("test", n_test)):
         t0 = time.perf_counter()
         splits[name] = record_split(
-            env, policies, n, seed=seed + SPLIT_SEED_OFFSETS[name], desc=f"record {name}",
-            progress=progress, deterministic=deterministic,
+            env,
+            policies,
+            n,
+            seed=seed + SPLIT_SEED_OFFSETS[name],
+            desc=f"record {name}",
+            progress=progress,
+            deterministic=deterministic,
         )
         timing[name] = time.perf_counter() - t0
     m = {
@@ -179,8 +192,13 @@ def record_dataset(
         "record_seconds": timing,
         "forl": None
         if wrapper is None
-        else {"agents": list(wrapper.forl_agents), "horizon": wrapper.horizon, "kappa": wrapper.kappa,
-              "beta": wrapper.beta, "feedback": wrapper.feedback},
+        else {
+            "agents": list(wrapper.forl_agents),
+            "horizon": wrapper.horizon,
+            "kappa": wrapper.kappa,
+            "beta": wrapper.beta,
+            "feedback": wrapper.feedback,
+        },
         "created_unix": time.time(),
     }
     m.update(meta or {})

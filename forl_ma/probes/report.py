@@ -64,7 +64,9 @@ def _check_horizons(ds: ProbeDataset, agent: str, horizons) -> None:
     valid_starts(ds.get("test", agent).episode, max(horizons))
 
 
-def probe_agent(ds: ProbeDataset, agent: str, policy: ProbePolicy | None, config: ProbeConfig, label: str | None = None) -> dict:
+def probe_agent(
+    ds: ProbeDataset, agent: str, policy: ProbePolicy | None, config: ProbeConfig, label: str | None = None
+) -> dict:
     """All probes for one agent of ``ds``; ``policy`` (may be ``None``) is needed for WMU and Q."""
     horizons = sorted(int(h) for h in config.horizons)
     _check_horizons(ds, agent, horizons)
@@ -80,8 +82,13 @@ def probe_agent(ds: ProbeDataset, agent: str, policy: ProbePolicy | None, config
         "sizes": {s: len(ds.get(s, agent)) for s in ("train", "val", "test")},
         "horizons": horizons,
         "forl": forl if is_forl else None,
-        "IF": {}, "SAP": {}, "SAP_IS": {}, "WMU": {},
-        "Q": None, "Q_detail": None, "C": None,
+        "IF": {},
+        "SAP": {},
+        "SAP_IS": {},
+        "WMU": {},
+        "Q": None,
+        "Q_detail": None,
+        "C": None,
         "variable_length": None,
         "skipped": {},
         "training": {},
@@ -135,9 +142,14 @@ def probe_agent(ds: ProbeDataset, agent: str, policy: ProbePolicy | None, config
         q_ok, q_why = False, "disabled"
     if q_ok:
         try:
-            qd = lipschitz_proxy(policy, test, n_samples=config.q_samples, sigma=config.q_sigma,
-                                 state_metric=config.q_state_metric,
-                                 action_dim=None if spec.discrete else spec.dim)
+            qd = lipschitz_proxy(
+                policy,
+                test,
+                n_samples=config.q_samples,
+                sigma=config.q_sigma,
+                state_metric=config.q_state_metric,
+                action_dim=None if spec.discrete else spec.dim,
+            )
             row["Q"], row["Q_detail"] = qd["Q"], qd
         except ValueError as e:
             row["skipped"]["Q"] = str(e)
@@ -201,8 +213,10 @@ def format_table(report: dict | list[dict]) -> str:
             )
         for k, why in r["skipped"].items():
             out.write(f"{'':<28}     ({k} skipped: {why})\n")
-    out.write("IF/SAP/SAP_IS/WMU: % of test steps whose full h-step sequence is forecast exactly "
-              "(continuous: Err_seq); Q: Lipschitz proxy; C: bzip2 bits per action\n")
+    out.write(
+        "IF/SAP/SAP_IS/WMU: % of test steps whose full h-step sequence is forecast exactly "
+        "(continuous: Err_seq); Q: Lipschitz proxy; C: bzip2 bits per action\n"
+    )
     return out.getvalue()
 
 
@@ -212,12 +226,23 @@ def report_rows_flat(report: dict) -> list[dict]:
     for r in report["rows"]:
         for h in r["horizons"]:
             g = functools.partial(_at_horizon, r, h)
-            flat.append({
-                "label": r["label"], "agent": r["agent"], "metric": r["metric"], "h": h,
-                "IF": g("IF"), "SAP": g("SAP"), "SAP_IS": g("SAP_IS"), "WMU": g("WMU"),
-                "Q": r["Q"], "C": r["C"],
-                "n_train": r["sizes"]["train"], "n_val": r["sizes"]["val"], "n_test": r["sizes"]["test"],
-            })
+            flat.append(
+                {
+                    "label": r["label"],
+                    "agent": r["agent"],
+                    "metric": r["metric"],
+                    "h": h,
+                    "IF": g("IF"),
+                    "SAP": g("SAP"),
+                    "SAP_IS": g("SAP_IS"),
+                    "WMU": g("WMU"),
+                    "Q": r["Q"],
+                    "C": r["C"],
+                    "n_train": r["sizes"]["train"],
+                    "n_val": r["sizes"]["val"],
+                    "n_test": r["sizes"]["test"],
+                }
+            )
     return flat
 
 

@@ -75,7 +75,7 @@ def _future_targets(tr: AgentTrajectories, h: int, spec: PrimitiveAction):
 
 
 class _SplitTensors:
-    def __init__(self, tr: AgentTrajectories, spec: PrimitiveAction, sap: "SAP"):
+    def __init__(self, tr: AgentTrajectories, spec: PrimitiveAction, sap: SAP):
         tr.require_nonempty("split")
         if tr.obs.shape[1] != sap.obs_dim:
             raise ValueError(f"observation dimension {tr.obs.shape[1]} does not match the trained SAP ({sap.obs_dim})")
@@ -119,7 +119,9 @@ class SAP:
     :param cfg: Transformer/training settings (paper defaults).
     """
 
-    def __init__(self, spec: PrimitiveAction, horizons=(2, 5, 10), use_hidden: bool = False, cfg: TransformerConfig | None = None):
+    def __init__(
+        self, spec: PrimitiveAction, horizons=(2, 5, 10), use_hidden: bool = False, cfg: TransformerConfig | None = None
+    ):
         if not horizons or min(horizons) < 1:
             raise ValueError(f"horizons must be positive integers, got {horizons}")
         self.spec = spec

@@ -60,7 +60,9 @@ def state_visitation_test(
         "mean_nn_distance" (standardised units), "variant"}.
     """
     if test_a.obs.shape[1] != test_b.obs.shape[1]:
-        raise ValueError(f"agents A and B have different observation sizes ({test_a.obs.shape[1]} vs {test_b.obs.shape[1]})")
+        raise ValueError(
+            f"agents A and B have different observation sizes ({test_a.obs.shape[1]} vs {test_b.obs.shape[1]})"
+        )
     if sap is None:
         sap = SAP(spec, horizons, use_hidden=use_hidden, cfg=cfg)
         sap.fit(train_a, val_a, progress=progress)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 from torch import nn
+from tqdm.auto import tqdm
 
 __all__ = ["TransformerConfig", "HistoryEncoder", "fit", "Normalizer"]
 
@@ -95,7 +96,7 @@ class HistoryEncoder(nn.Module):
             if extra is None:
                 raise ValueError("this encoder was built with hidden-activation inputs (SAP_IS) but got none")
             h = h + self.extra(extra)
-        h = h + self.pos[-x.shape[1]:]
+        h = h + self.pos[-x.shape[1] :]
         h = h * (~pad).unsqueeze(-1)
         h = self.enc(h, src_key_padding_mask=pad)
         return self.norm(h[:, -1])
@@ -132,8 +133,6 @@ def fit(
     bad = 0
     bar = None
     if progress:
-        from tqdm.auto import tqdm
-
         bar = tqdm(total=cfg.max_epochs, desc=desc, unit="epoch")
     for epoch in range(cfg.max_epochs):
         model.train()

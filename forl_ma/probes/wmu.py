@@ -77,7 +77,9 @@ class WMU:
         FoRL wrapper the policy was trained in (its input is then ŝ ⊕ feedback).
     """
 
-    def __init__(self, spec: PrimitiveAction, horizons=(2, 5, 10), cfg: TransformerConfig | None = None, forl: dict | None = None):
+    def __init__(
+        self, spec: PrimitiveAction, horizons=(2, 5, 10), cfg: TransformerConfig | None = None, forl: dict | None = None
+    ):
         self.spec = spec
         self.horizons = sorted(int(h) for h in horizons)
         self.h_max = self.horizons[-1]
@@ -122,7 +124,9 @@ class WMU:
             x = feats[h.clamp(min=0)]
             return ((model(x, pad) - target[it]) ** 2).mean()
 
-        self.history = fit(self.net, loss_fn, len(data["train"][1]), len(data["val"][1]), self.cfg, progress=progress, desc="WMU")
+        self.history = fit(
+            self.net, loss_fn, len(data["train"][1]), len(data["val"][1]), self.cfg, progress=progress, desc="WMU"
+        )
         return self.history
 
     # ----------------------------------------------------------------- unrolling
@@ -154,18 +158,22 @@ class WMU:
             raise ValueError("WMU for a FoRL policy needs recorded policy_obs and forecasts")
         L = int(self.forl["horizon"])
         if data.forecasts.shape[1] != L:
-            raise ValueError(f"WMU: the FoRL feedback encoding does not match the recorded observations "
-                             f"(announcements have length {data.forecasts.shape[1]}, configured horizon L={L})")
+            raise ValueError(
+                f"WMU: the FoRL feedback encoding does not match the recorded observations "
+                f"(announcements have length {data.forecasts.shape[1]}, configured horizon L={L})"
+            )
         n = min(len(data), max_rows)
         i = np.arange(1, n)
         i = i[data.episode[i] == data.episode[i - 1]]
         if i.size == 0:
             return
         fb = self.layout.encode_feedback_batch(data.forecasts[i - 1, 1:])
-        rec = data.policy_obs[i, data.obs.shape[1]:]
+        rec = data.policy_obs[i, data.obs.shape[1] :]
         if rec.shape != fb.shape or not np.allclose(rec, fb, atol=1e-5):
-            raise ValueError("WMU: the FoRL feedback encoding does not match the recorded observations "
-                             f"(recorded feedback shape {rec.shape}, rebuilt {fb.shape})")
+            raise ValueError(
+                "WMU: the FoRL feedback encoding does not match the recorded observations "
+                f"(recorded feedback shape {rec.shape}, rebuilt {fb.shape})"
+            )
 
     def forecast(self, data: AgentTrajectories, policy: ProbePolicy, starts: np.ndarray | None = None) -> np.ndarray:
         """Unrolled forecasts (Â_t, ..., Â_{t+h_max-1}) for each step index in ``starts``."""
@@ -176,7 +184,9 @@ class WMU:
             raise ValueError(f"WMU cannot unroll this policy: {why}")
         data.require_nonempty("evaluation split")
         if data.obs.shape[1] != self.obs_dim:
-            raise ValueError(f"observation dimension {data.obs.shape[1]} does not match the trained WMU ({self.obs_dim})")
+            raise ValueError(
+                f"observation dimension {data.obs.shape[1]} does not match the trained WMU ({self.obs_dim})"
+            )
         self.check_feedback(data)
         starts = np.arange(len(data)) if starts is None else np.asarray(starts, dtype=np.int64)
         s_all = self.s_norm(data.obs)

@@ -31,7 +31,9 @@ class ForecastMetricsCallback(BaseCallback):
         total_timesteps: for the progress line's "x / total".
     """
 
-    def __init__(self, run_dir: str | Path | None = None, print_every_s: float | None = None, total_timesteps: int | None = None):
+    def __init__(
+        self, run_dir: str | Path | None = None, print_every_s: float | None = None, total_timesteps: int | None = None
+    ):
         super().__init__()
         self.run_dir = Path(run_dir) if run_dir is not None else None
         self.print_every_s = print_every_s

@@ -29,9 +29,10 @@ import random
 import re
 import shutil
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -83,8 +84,13 @@ def space_to_json(space: spaces.Space) -> dict:
         TypeError: for any other space.
     """
     if isinstance(space, spaces.Box):
-        return {"type": "Box", "shape": list(space.shape), "dtype": str(space.dtype),
-                "low": _floats(space.low), "high": _floats(space.high)}
+        return {
+            "type": "Box",
+            "shape": list(space.shape),
+            "dtype": str(space.dtype),
+            "low": _floats(space.low),
+            "high": _floats(space.high),
+        }
     if isinstance(space, spaces.Discrete):
         return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
     if isinstance(space, spaces.MultiDiscrete):
@@ -108,7 +114,9 @@ def space_from_json(data: dict) -> spaces.Space:
     if kind == "Discrete":
         return spaces.Discrete(int(data["n"]), start=int(data.get("start", 0)))
     if kind == "MultiDiscrete":
-        return spaces.MultiDiscrete(np.array(data["nvec"], dtype=np.int64), start=np.array(data["start"], dtype=np.int64))
+        return spaces.MultiDiscrete(
+            np.array(data["nvec"], dtype=np.int64), start=np.array(data["start"], dtype=np.int64)
+        )
     if kind == "MultiBinary":
         return spaces.MultiBinary(data["n"])
     raise ValueError(f"unknown stored space type {kind!r}")
@@ -181,7 +189,7 @@ def capture(model, extra: dict | None = None) -> Snapshot:
             else:
                 other.setdefault(str(idx), {})[name] = value
     tensors[_RNG_KEY] = th.get_rng_state().clone()
-    np_state = np.random.get_state()
+    np_state = np.random.get_state()  # noqa: NPY002 (SB3 samples from the global numpy RNG)
     py_state = random.getstate()
     state = {
         "format": FORMAT,
@@ -191,8 +199,10 @@ def capture(model, extra: dict | None = None) -> Snapshot:
         "n_envs": int(model.n_envs),
         "counters": {"num_timesteps": int(model.num_timesteps), "n_updates": int(getattr(model, "_n_updates", 0))},
         "optimizer": {"param_groups": opt["param_groups"], "state_other": other},
-        "rng": {"numpy": [np_state[0], np_state[1].tolist(), int(np_state[2]), int(np_state[3]), float(np_state[4])],
-                "python": [py_state[0], list(py_state[1]), py_state[2]]},
+        "rng": {
+            "numpy": [np_state[0], np_state[1].tolist(), int(np_state[2]), int(np_state[3]), float(np_state[4])],
+            "python": [py_state[0], list(py_state[1]), py_state[2]],
+        },
         "extra": dict(extra or {}),
     }
     return Snapshot(policy, tensors, state)
@@ -218,8 +228,10 @@ def restore(model, snapshot: Snapshot) -> None:
         opt_state.setdefault(int(idx), {})[name] = value.clone()
     for idx, values in snapshot.state["optimizer"]["state_other"].items():
         opt_state.setdefault(int(idx), {}).update(values)
-    groups = [dict(g, betas=tuple(g["betas"])) if "betas" in g else dict(g)
-              for g in snapshot.state["optimizer"]["param_groups"]]
+    groups = [
+        dict(g, betas=tuple(g["betas"])) if "betas" in g else dict(g)
+        for g in snapshot.state["optimizer"]["param_groups"]
+    ]
     model.policy.optimizer.load_state_dict({"state": opt_state, "param_groups": groups})
     model.num_timesteps = snapshot.num_timesteps
     model._n_updates = int(snapshot.state["counters"]["n_updates"])
@@ -229,7 +241,8 @@ def restore_rng(snapshot: Snapshot) -> None:
     """Set torch's, numpy's and Python's global generators to the snapshot's states."""
     th.set_rng_state(snapshot.optimizer_tensors[_RNG_KEY].clone())
     kind, keys, pos, has_gauss, cached = snapshot.state["rng"]["numpy"]
-    np.random.set_state((kind, np.array(keys, dtype=np.uint32), pos, has_gauss, cached))
+    np_state = (kind, np.array(keys, dtype=np.uint32), pos, has_gauss, cached)
+    np.random.set_state(np_state)  # noqa: NPY002 (SB3 samples from the global numpy RNG)
     version, internal, gauss = snapshot.state["rng"]["python"]
     random.setstate((version, tuple(internal), gauss))
 
@@ -295,7 +308,9 @@ def read_snapshot(directory: str | Path) -> Snapshot:
     """Read a checkpoint folder into memory (tensors and JSON only)."""
     directory = Path(directory)
     if not is_checkpoint(directory):
-        raise FileNotFoundError(f"{directory} is not a checkpoint (needs {POLICY_FILE}, {OPTIMIZER_FILE}, {STATE_FILE})")
+        raise FileNotFoundError(
+            f"{directory} is not a checkpoint (needs {POLICY_FILE}, {OPTIMIZER_FILE}, {STATE_FILE})"
+        )
     state = read_state(directory)
     return Snapshot(load_file(str(directory / POLICY_FILE)), load_file(str(directory / OPTIMIZER_FILE)), state)
 
@@ -313,8 +328,11 @@ def load_checkpoint(directory: str | Path, build: Callable[[VecEnv], Any], with_
         (give it a real env with ``set_env`` to train).
     """
     snap = read_snapshot(directory)
-    env = SpacesEnv(space_from_json(snap.state["observation_space"]), space_from_json(snap.state["action_space"]),
-                    int(snap.state.get("n_envs", 1)))
+    env = SpacesEnv(
+        space_from_json(snap.state["observation_space"]),
+        space_from_json(snap.state["action_space"]),
+        int(snap.state.get("n_envs", 1)),
+    )
     model = build(env)
     restore(model, snap)
     if with_rng:

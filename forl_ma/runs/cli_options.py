@@ -88,8 +88,11 @@ def add_fields(
         if (only is not None and f.name not in only) or f.name in skip:
             continue
         tp = _plain(hints[f.name])
-        default = f.default if f.default is not dataclasses.MISSING else (
-            f.default_factory() if f.default_factory is not dataclasses.MISSING else None)
+        default = (
+            f.default
+            if f.default is not dataclasses.MISSING
+            else (f.default_factory() if f.default_factory is not dataclasses.MISSING else None)
+        )
         shown = "per env" if default is None else (list(default) if isinstance(default, tuple) else default)
         help_text = f"{docs.get(f.name, '')} (default: {shown})".replace("%", "%%")
         flags = FLAG_NAMES.get((cls.__name__, f.name), (f"--{f.name.replace('_', '-')}",))

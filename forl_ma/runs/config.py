@@ -39,8 +39,17 @@ from forl_ma.envs.spec import EnvSpec
 from forl_ma.forl.spec import ForecastSpec, LossConditioningSpec
 from forl_ma.utils.validation import require_finite
 
-__all__ = ["METHODS", "ALGOS", "ENV_DEFAULTS", "AlgoSpec", "RunConfig", "ConfigError", "load_config",
-           "spec_from_dict", "FINETUNE_OVERRIDES"]
+__all__ = [
+    "METHODS",
+    "ALGOS",
+    "ENV_DEFAULTS",
+    "AlgoSpec",
+    "RunConfig",
+    "ConfigError",
+    "load_config",
+    "spec_from_dict",
+    "FINETUNE_OVERRIDES",
+]
 
 METHODS = ("ppo", "rc", "lc", "rc+lc")
 ALGOS = ("ppo", "a2c")
@@ -123,8 +132,9 @@ class AlgoSpec:
         kwargs = dict(require_finite("algo_kwargs", self.kwargs))
         unknown = sorted(set(kwargs) - _sb3_options(self.algo))
         if unknown:
-            raise ConfigError(f"algo_kwargs: unknown {self.algo.upper()} options {unknown}; "
-                              f"known: {sorted(_sb3_options(self.algo))}")
+            raise ConfigError(
+                f"algo_kwargs: unknown {self.algo.upper()} options {unknown}; known: {sorted(_sb3_options(self.algo))}"
+            )
         for key in _POSITIVE_INT_KWARGS:
             if key in kwargs and (not _is_int(kwargs[key]) or kwargs[key] < 1):
                 raise ConfigError(f"algo_kwargs.{key} must be an integer ≥ 1, got {kwargs[key]!r}")
@@ -176,17 +186,21 @@ class RunConfig:
         forecast, loss = self.env.forecast, self.loss
         if self.method == "ppo":
             if forecast is not None or loss is not None:
-                raise ConfigError("method 'ppo' trains the raw env: it takes no forecast options (horizon, kappa, "
-                                  "beta, feedback) and no loss options (lam, entropy_heads); use a FoRL method")
+                raise ConfigError(
+                    "method 'ppo' trains the raw env: it takes no forecast options (horizon, kappa, "
+                    "beta, feedback) and no loss options (lam, entropy_heads); use a FoRL method"
+                )
         else:
             if forecast is None or loss is None:
                 raise ConfigError(f"method {self.method!r} needs a forecast spec (env.forecast) and a loss spec")
             if self.method == "lc" and forecast.kappa != 0:
-                raise ConfigError(f"method 'lc' trains with κ = 0, got kappa={forecast.kappa}; "
-                                  "use method 'rc+lc' for both terms")
+                raise ConfigError(
+                    f"method 'lc' trains with κ = 0, got kappa={forecast.kappa}; use method 'rc+lc' for both terms"
+                )
             if self.method == "rc" and loss.lam != 0:
-                raise ConfigError(f"method 'rc' trains with λ = 0, got lam={loss.lam}; "
-                                  "use method 'rc+lc' for both terms")
+                raise ConfigError(
+                    f"method 'rc' trains with λ = 0, got lam={loss.lam}; use method 'rc+lc' for both terms"
+                )
         if not _is_int(self.timesteps) or self.timesteps <= 0:
             raise ConfigError(f"timesteps must be an integer > 0, got {self.timesteps!r}")
         if self.init_from is not None and not isinstance(self.init_from, str):
@@ -201,7 +215,7 @@ class RunConfig:
         forecast: ForecastSpec | Mapping[str, Any] | None = None,
         loss: LossConditioningSpec | Mapping[str, Any] | None = None,
         **fields: Any,
-    ) -> "RunConfig":
+    ) -> RunConfig:
         """A config for ``method`` on ``env`` (a spec without a forecast), filling what is not
         given with the method's own values.
 
@@ -242,7 +256,7 @@ class RunConfig:
         """True for the FoRL methods (the env is FoRL-wrapped, the learner FoRLPPO/FoRLA2C)."""
         return self.method != "ppo"
 
-    def resolved(self) -> "RunConfig":
+    def resolved(self) -> RunConfig:
         """A copy with the env's :data:`ENV_DEFAULTS` filled in: ``n_envs`` / ``subprocess``
         when None, and env / SB3 options not given. Applying it twice changes nothing."""
         defaults = ENV_DEFAULTS.get(self.env.label, {})
@@ -252,18 +266,22 @@ class RunConfig:
             self.algo,
             kwargs={**algo_defaults, **self.algo.kwargs},
             n_envs=self.algo.n_envs if self.algo.n_envs is not None else defaults.get("n_envs", DEFAULT_N_ENVS),
-            subprocess=self.algo.subprocess if self.algo.subprocess is not None else bool(defaults.get("subprocess", False)),
+            subprocess=self.algo.subprocess
+            if self.algo.subprocess is not None
+            else bool(defaults.get("subprocess", False)),
         )
         env = dataclasses.replace(self.env, kwargs={**defaults.get("env_kwargs", {}), **self.env.kwargs})
         return dataclasses.replace(self, env=env, algo=algo)
 
-    def with_overrides(self, **overrides: Any) -> "RunConfig":
+    def with_overrides(self, **overrides: Any) -> RunConfig:
         """A copy with :data:`FINETUNE_OVERRIDES` changed (κ, β: the forecast spec; λ, entropy
         heads: the loss spec). Raises ConfigError for other names or for method ppo."""
         bad = sorted(set(overrides) - set(FINETUNE_OVERRIDES))
         if bad:
-            raise ConfigError(f"fine-tuning cannot change {bad} (the model's spaces depend on them); "
-                              f"it can change {list(FINETUNE_OVERRIDES)}")
+            raise ConfigError(
+                f"fine-tuning cannot change {bad} (the model's spaces depend on them); "
+                f"it can change {list(FINETUNE_OVERRIDES)}"
+            )
         if not overrides:
             return self
         if not self.forl:
@@ -278,12 +296,18 @@ class RunConfig:
         """JSON-ready dict (what ``config.json`` holds); :func:`spec_from_dict` reads it back."""
         algo = dataclasses.asdict(self.algo)
         algo["net_arch"] = list(self.algo.net_arch)
-        return {"version": CONFIG_VERSION, "env": self.env.to_dict(), "method": self.method,
-                "loss": None if self.loss is None else dataclasses.asdict(self.loss), "algo": algo,
-                "timesteps": self.timesteps, "init_from": self.init_from}
+        return {
+            "version": CONFIG_VERSION,
+            "env": self.env.to_dict(),
+            "method": self.method,
+            "loss": None if self.loss is None else dataclasses.asdict(self.loss),
+            "algo": algo,
+            "timesteps": self.timesteps,
+            "init_from": self.init_from,
+        }
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "config") -> "RunConfig":
+    def from_dict(cls, data: Any, source: str = "config") -> RunConfig:
         """Validate and build a config from parsed JSON (the current format or the flat one of
         forl-ma ≤ 0.1, whose ``env_kwargs.glosa`` moves into ``env.glosa``).
 
@@ -296,8 +320,10 @@ class RunConfig:
         if not isinstance(data, Mapping):
             raise ConfigError(f"{source}: a run config must be a JSON object, got {type(data).__name__}")
         if not data:
-            raise ConfigError(f"{source}: a run config must be a non-empty JSON object (an empty one would "
-                              "silently mean every default)")
+            raise ConfigError(
+                f"{source}: a run config must be a non-empty JSON object (an empty one would "
+                "silently mean every default)"
+            )
         try:
             require_finite("config", data)
             data = dict(data)
@@ -397,8 +423,26 @@ def _coerce(tp: Any, value: Any, path: str) -> Any:
     raise ConfigError(f"{path}: unsupported field type {tp!r}")
 
 
-_FLAT_KEYS = ("env", "env_kwargs", "method", "algo", "horizon", "kappa", "beta", "lam", "entropy_heads", "feedback",
-              "timesteps", "seed", "n_envs", "subprocess", "net_arch", "algo_kwargs", "torch_threads", "init_from")
+_FLAT_KEYS = (
+    "env",
+    "env_kwargs",
+    "method",
+    "algo",
+    "horizon",
+    "kappa",
+    "beta",
+    "lam",
+    "entropy_heads",
+    "feedback",
+    "timesteps",
+    "seed",
+    "n_envs",
+    "subprocess",
+    "net_arch",
+    "algo_kwargs",
+    "torch_threads",
+    "init_from",
+)
 
 
 def _from_flat(data: dict) -> dict:
@@ -411,13 +455,26 @@ def _from_flat(data: dict) -> dict:
     glosa = env_kwargs.pop("glosa", None)
     forl = method != "ppo"
     pick = lambda cls: {k: data[k] for k in (f.name for f in dataclasses.fields(cls)) if k in data}  # noqa: E731
-    env = {"env": data.get("env", "lunarlander_v0"), "kwargs": env_kwargs, "glosa": glosa,
-           "forecast": pick(ForecastSpec) if forl else None}
-    algo = {"algo": data.get("algo", "ppo"), "kwargs": data.get("algo_kwargs", {}),
-            **{k: data[k] for k in ("net_arch", "n_envs", "subprocess", "seed", "torch_threads") if k in data}}
-    return {"version": CONFIG_VERSION, "env": env, "method": method,
-            "loss": pick(LossConditioningSpec) if forl else None, "algo": algo,
-            "timesteps": data.get("timesteps", 1_000_000), "init_from": data.get("init_from")}
+    env = {
+        "env": data.get("env", "lunarlander_v0"),
+        "kwargs": env_kwargs,
+        "glosa": glosa,
+        "forecast": pick(ForecastSpec) if forl else None,
+    }
+    algo = {
+        "algo": data.get("algo", "ppo"),
+        "kwargs": data.get("algo_kwargs", {}),
+        **{k: data[k] for k in ("net_arch", "n_envs", "subprocess", "seed", "torch_threads") if k in data},
+    }
+    return {
+        "version": CONFIG_VERSION,
+        "env": env,
+        "method": method,
+        "loss": pick(LossConditioningSpec) if forl else None,
+        "algo": algo,
+        "timesteps": data.get("timesteps", 1_000_000),
+        "init_from": data.get("init_from"),
+    }
 
 
 def _as_fields(spec: Any) -> dict[str, Any]:
@@ -432,4 +489,3 @@ def _as_fields(spec: Any) -> dict[str, Any]:
 
 def _is_int(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
-

@@ -28,8 +28,9 @@ import signal
 import socket
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 
@@ -248,21 +249,27 @@ def _check_out_dir(run_dir: Path, config: dict, overwrite: bool, resume: bool, h
         return "new"
     is_run = (run_dir / CONFIG_FILE).is_file() and (run_dir / RUN_FILE).is_file()
     if not is_run:
-        raise FileExistsError(f"{run_dir} is not empty and is not a run folder; choose another --out "
-                              "(or --overwrite to delete its contents)")
+        raise FileExistsError(
+            f"{run_dir} is not empty and is not a run folder; choose another --out "
+            "(or --overwrite to delete its contents)"
+        )
     if not resume and not _same_config(run_dir, config):
-        raise FileExistsError(f"{run_dir} holds a run of another config; choose another --out "
-                              "(or --overwrite to replace it)")
+        raise FileExistsError(
+            f"{run_dir} holds a run of another config; choose another --out (or --overwrite to replace it)"
+        )
     if holding_lock:
         state = _FINAL.get((_read_json(run_dir / RUN_FILE) or {}).get("status"), "dead")
     else:
         state = status(run_dir)
     if state == "finished":
-        raise FileExistsError(f"{run_dir} already holds a finished run; choose another --out "
-                              "(or --overwrite to replace it)")
+        raise FileExistsError(
+            f"{run_dir} already holds a finished run; choose another --out (or --overwrite to replace it)"
+        )
     if state == "running":
-        raise RunLockedError(f"{run_dir} is being written by a running training (pid "
-                             f"{(_read_json(run_dir / RUN_FILE) or {}).get('pid')})")
+        raise RunLockedError(
+            f"{run_dir} is being written by a running training (pid "
+            f"{(_read_json(run_dir / RUN_FILE) or {}).get('pid')})"
+        )
     return "resume"
 
 
@@ -282,7 +289,7 @@ class RunFolder:
         self._thread: threading.Thread | None = None
 
     @classmethod
-    def open(cls, path: str | Path, config: dict, overwrite: bool = False, resume: bool = False) -> "RunFolder":
+    def open(cls, path: str | Path, config: dict, overwrite: bool = False, resume: bool = False) -> RunFolder:
         """Validate ``path`` for a run of ``config``, then create it and take its lock.
 
         Args:
@@ -304,8 +311,9 @@ class RunFolder:
         except BlockingIOError:
             os.close(fd)
             pid = (_read_json(path / RUN_FILE) or {}).get("pid")
-            raise RunLockedError(f"{path} is being written by another training (pid {pid}); "
-                                 "wait for it or choose another --out") from None
+            raise RunLockedError(
+                f"{path} is being written by another training (pid {pid}); wait for it or choose another --out"
+            ) from None
         try:
             mode = _check_out_dir(path, config, overwrite, resume, holding_lock=True)  # again, under the lock
             if overwrite and not resume:
@@ -321,7 +329,7 @@ class RunFolder:
             raise
         return folder
 
-    def __enter__(self) -> "RunFolder":
+    def __enter__(self) -> RunFolder:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -361,8 +369,14 @@ class RunFolder:
         starts = list(self._record.get("starts", []))
         starts.append({"started": now, "pid": os.getpid(), "from_step": fields.get("from_step", 0)})
         self._record.pop("error", None)
-        self.update(status="running", pid=os.getpid(), host=socket.gethostname(),
-                    started=self._record.get("started", now), starts=starts, **fields)
+        self.update(
+            status="running",
+            pid=os.getpid(),
+            host=socket.gethostname(),
+            started=self._record.get("started", now),
+            starts=starts,
+            **fields,
+        )
         self._stop.clear()
         self._thread = threading.Thread(target=self._beat, name="run-heartbeat", daemon=True)
         self._thread.start()
@@ -416,9 +430,14 @@ class RunFolder:
                 shutil.rmtree(path, ignore_errors=True)
                 raise
         except OSError as exc:
-            kept = f"the last good checkpoint (step {int(previous.name)}) is kept" if previous else "no checkpoint is kept"
-            raise CheckpointWriteError(exc.errno, f"could not write the checkpoint of step {snapshot.num_timesteps} in "
-                                       f"{root} ({exc.strerror or exc}); {kept}") from exc
+            kept = (
+                f"the last good checkpoint (step {int(previous.name)}) is kept" if previous else "no checkpoint is kept"
+            )
+            raise CheckpointWriteError(
+                exc.errno,
+                f"could not write the checkpoint of step {snapshot.num_timesteps} in "
+                f"{root} ({exc.strerror or exc}); {kept}",
+            ) from exc
         if previous is not None and previous != path:
             shutil.rmtree(previous, ignore_errors=True)
         return path
@@ -443,8 +462,9 @@ class CheckpointCallback(BaseCallback):
             the first boundary (after SB3's set-up, which does not draw random numbers).
     """
 
-    def __init__(self, folder: RunFolder, every: int, metrics, extra: dict | None = None,
-                 resume_from: Snapshot | None = None):
+    def __init__(
+        self, folder: RunFolder, every: int, metrics, extra: dict | None = None, resume_from: Snapshot | None = None
+    ):
         super().__init__()
         if every <= 0:
             raise ValueError(f"checkpoint interval must be > 0 steps, got {every}")

@@ -51,8 +51,19 @@ from forl_ma.runs.run_folder import (
 )
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
-__all__ = ["RunConfig", "build_vec_env", "build_model", "model_class", "train", "resume", "finetune", "load_run",
-           "read_run_config", "save_model_atomic", "CHECKPOINT_EVERY"]
+__all__ = [
+    "RunConfig",
+    "build_vec_env",
+    "build_model",
+    "model_class",
+    "train",
+    "resume",
+    "finetune",
+    "load_run",
+    "read_run_config",
+    "save_model_atomic",
+    "CHECKPOINT_EVERY",
+]
 
 
 def build_vec_env(config: RunConfig) -> ParallelVecEnv:
@@ -72,12 +83,23 @@ def model_class(config: RunConfig):
 def build_model(config: RunConfig, vec_env, tensorboard_log: str | None = None):
     """The learner of ``config`` on ``vec_env``: its SB3 options, network and seed; the FoRL
     learners also get L, β (``config.forecast``), λ and the entropy heads (``config.loss``)."""
-    common = dict(seed=config.algo.seed, policy_kwargs=dict(net_arch=list(config.algo.net_arch)),
-                  tensorboard_log=tensorboard_log, **config.algo.kwargs)
+    common = dict(
+        seed=config.algo.seed,
+        policy_kwargs=dict(net_arch=list(config.algo.net_arch)),
+        tensorboard_log=tensorboard_log,
+        **config.algo.kwargs,
+    )
     if not config.forl:
         return model_class(config)("MlpPolicy", vec_env, **common)
-    return model_class(config)("MlpPolicy", vec_env, horizon=config.forecast.horizon, lam=config.loss.lam,
-                               beta=config.forecast.beta, entropy_heads=config.loss.entropy_heads, **common)
+    return model_class(config)(
+        "MlpPolicy",
+        vec_env,
+        horizon=config.forecast.horizon,
+        lam=config.loss.lam,
+        beta=config.forecast.beta,
+        entropy_heads=config.loss.entropy_heads,
+        **common,
+    )
 
 
 def save_model_atomic(model, path: str | Path) -> Path:
@@ -102,7 +124,11 @@ CHECKPOINT_EVERY = 10_000
 def _apply_forl_weights(model, config: RunConfig) -> None:
     """Set the loss-side FoRL settings (λ, β, entropy heads) of a loaded model from ``config``."""
     if config.forl:
-        model.lam, model.forecast_beta, model.entropy_heads = config.loss.lam, config.forecast.beta, config.loss.entropy_heads
+        model.lam, model.forecast_beta, model.entropy_heads = (
+            config.loss.lam,
+            config.forecast.beta,
+            config.loss.entropy_heads,
+        )
 
 
 def train(
@@ -173,7 +199,9 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
         vec_env = build_vec_env(config)
         if checkpoint is not None:
             resumed_from = read_snapshot(checkpoint)
-            model = load_checkpoint(checkpoint, lambda env: build_model(config, env, tensorboard_log=str(run_dir / "tb")))
+            model = load_checkpoint(
+                checkpoint, lambda env: build_model(config, env, tensorboard_log=str(run_dir / "tb"))
+            )
             model.set_env(vec_env)
             vec_env.seed(config.algo.seed + model.num_timesteps)  # episodes restart here (env state is not stored)
         elif model is None and folder.mode == "resume" and config.init_from:
@@ -184,8 +212,11 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
         elif checkpoint is None:
             model.set_env(vec_env)
         steps0 = model.num_timesteps
-        target = (int(resumed_from.state["extra"].get("target_timesteps", steps0 + config.timesteps))
-                  if resumed_from is not None else steps0 + config.timesteps)
+        target = (
+            int(resumed_from.state["extra"].get("target_timesteps", steps0 + config.timesteps))
+            if resumed_from is not None
+            else steps0 + config.timesteps
+        )
         folder.update(target_timesteps=target, timesteps=steps0)
         callback = ForecastMetricsCallback(run_dir, None if progress_bar else print_every_s, target)
         if resumed_from is not None:
@@ -195,8 +226,13 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
         checkpoints = CheckpointCallback(folder, every, callback, {"target_timesteps": target}, resumed_from)
         try:
             if target > steps0:
-                model.learn(target - steps0, callback=CallbackList([callback, checkpoints]), progress_bar=progress_bar,
-                            tb_log_name="run", reset_num_timesteps=steps0 == 0)
+                model.learn(
+                    target - steps0,
+                    callback=CallbackList([callback, checkpoints]),
+                    progress_bar=progress_bar,
+                    tb_log_name="run",
+                    reset_num_timesteps=steps0 == 0,
+                )
             state = "completed"
         except KeyboardInterrupt:
             state = "interrupted"
@@ -211,10 +247,18 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
             try:
                 save_model_atomic(model, run_dir / "model.zip")
             except OSError as exc:
-                raise CheckpointWriteError(exc.errno, f"could not write {run_dir / 'model.zip'} (SB3's copy; the "
-                                           f"checkpoint was saved) ({exc.strerror or exc})") from exc
-            folder.finish(state, timesteps=int(model.num_timesteps), checkpoint_step=int(model.num_timesteps),
-                          wall_s=round(wall, 1), steps_per_s=round((model.num_timesteps - steps0) / max(wall, 1e-9), 1))
+                raise CheckpointWriteError(
+                    exc.errno,
+                    f"could not write {run_dir / 'model.zip'} (SB3's copy; the "
+                    f"checkpoint was saved) ({exc.strerror or exc})",
+                ) from exc
+            folder.finish(
+                state,
+                timesteps=int(model.num_timesteps),
+                checkpoint_step=int(model.num_timesteps),
+                wall_s=round(wall, 1),
+                steps_per_s=round((model.num_timesteps - steps0) / max(wall, 1e-9), 1),
+            )
     except KeyboardInterrupt:
         if state == "running":  # during set-up: nothing trained yet
             state = "interrupted"
@@ -230,7 +274,9 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
         if vec_env is not None:
             vec_env.close()
     if state == "interrupted":
-        raise KeyboardInterrupt(f"training interrupted; partial run saved in {run_dir} (resume: forl-ma train --resume {run_dir})")
+        raise KeyboardInterrupt(
+            f"training interrupted; partial run saved in {run_dir} (resume: forl-ma train --resume {run_dir})"
+        )
     return run_dir
 
 
@@ -301,8 +347,10 @@ def read_run_config(run_dir: str | Path, trust_pickle: bool = False) -> RunConfi
     config = load_config(path)
     unsafe = unsafe_env_options(dict(config.env.kwargs))
     if unsafe and not trust_pickle:
-        raise ValueError(f"{path} sets env options that make the simulator write or read extra files "
-                         f"({', '.join(unsafe)}); refusing them from a run folder (pass --trust-pickle if you trust it)")
+        raise ValueError(
+            f"{path} sets env options that make the simulator write or read extra files "
+            f"({', '.join(unsafe)}); refusing them from a run folder (pass --trust-pickle if you trust it)"
+        )
     return config
 
 
@@ -326,5 +374,7 @@ def load_run(run_dir: str | Path, device: str = "cpu", trust_pickle: bool = Fals
         model.policy.to(device)
         return config, model
     if (run_dir / "model.zip").exists():
-        return config, load_sb3_zip(run_dir / "model.zip", model_class(config), trust_pickle=trust_pickle, device=device)
+        return config, load_sb3_zip(
+            run_dir / "model.zip", model_class(config), trust_pickle=trust_pickle, device=device
+        )
     raise FileNotFoundError(f"{run_dir} is not a run folder (needs config.json and checkpoints/latest.json)")

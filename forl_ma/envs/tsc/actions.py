@@ -43,8 +43,9 @@ def as_action_index(agent: str, action: Any) -> int:
     raise ValueError(f"action for agent {agent!r} must be an integer, got {action!r}")
 
 
-def validate_actions(actions: Mapping[str, Any], agents: Sequence[str],
-                     signals: Mapping[str, TrafficSignal], now: float) -> dict[str, int]:
+def validate_actions(
+    actions: Mapping[str, Any], agents: Sequence[str], signals: Mapping[str, TrafficSignal], now: float
+) -> dict[str, int]:
     """Check a whole action dict; returns ``{agent: green index}`` or raises, applying nothing.
 
     Args:

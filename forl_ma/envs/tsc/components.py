@@ -23,8 +23,14 @@ from forl_ma.envs.tsc.config import TrafficConfig
 from forl_ma.envs.tsc.observations import DefaultObservation, ObservationFunction
 from forl_ma.envs.tsc.rewards import PaperReward, RewardFunction
 
-__all__ = ["OBSERVATIONS", "REWARDS", "register_observation", "register_reward",
-           "resolve_observation", "resolve_reward"]
+__all__ = [
+    "OBSERVATIONS",
+    "REWARDS",
+    "register_observation",
+    "register_reward",
+    "resolve_observation",
+    "resolve_reward",
+]
 
 #: name → factory(config) of the observation functions a config may name.
 OBSERVATIONS: dict[str, Callable[[TrafficConfig], ObservationFunction]] = {
@@ -55,8 +61,9 @@ def resolve_observation(spec: Any, config: TrafficConfig) -> ObservationFunction
     """
     fn = _resolve(spec, config, OBSERVATIONS, "observation")
     if not isinstance(fn, ObservationFunction):
-        raise TypeError(f"observation {spec!r} must have space(signal) and __call__(signal, measurement); "
-                        f"got {type(fn).__name__}")
+        raise TypeError(
+            f"observation {spec!r} must have space(signal) and __call__(signal, measurement); got {type(fn).__name__}"
+        )
     return fn
 
 
@@ -88,8 +95,9 @@ def _resolve(spec: Any, config: TrafficConfig, registry: dict, kind: str) -> Any
     try:
         return registry[spec](config)
     except KeyError:
-        raise ValueError(f"unknown {kind} {spec!r}; registered: {sorted(registry)} "
-                         "(or an import path 'pkg.module:name')") from None
+        raise ValueError(
+            f"unknown {kind} {spec!r}; registered: {sorted(registry)} (or an import path 'pkg.module:name')"
+        ) from None
 
 
 def _check_name(name: str, registry: dict) -> str:

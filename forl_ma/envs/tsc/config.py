@@ -134,8 +134,9 @@ class TrafficConfig:
     sumo_args: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        numbers = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-                   if f.name not in ("observation", "reward")}
+        numbers = {
+            f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in ("observation", "reward")
+        }
         require_finite("traffic config", {k: v for k, v in numbers.items() if not callable(v)})
         if self.render_mode is not None and self.render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode must be None or one of {list(RENDER_MODES)}, got {self.render_mode!r}")
@@ -185,8 +186,13 @@ class TrafficConfig:
 
 
 def _whole(name: str, value: Any, *, minimum: int, what: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or int(value) != value or value < minimum:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or int(value) != value
+        or value < minimum
+    ):
         raise ValueError(f"{name} must be {what}, got {value!r}")
 
 

@@ -25,14 +25,13 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
-from typing import Union
 
 import sumolib
 
 from forl_ma.utils.io import write_text_atomic
 
 DemandFn = Callable[[float, int, str], float]
-DemandSpec = Union[float, int, str, Mapping[str, float], DemandFn]
+DemandSpec = float | int | str | Mapping[str, float] | DemandFn
 
 #: Bounds of the paper's per-approach demand [veh/h] (appendix A.2).
 PAPER_MIN_VPH = 100.0
@@ -136,9 +135,21 @@ def route_file_xml(
             if p > 1.0:
                 raise ValueError(f"demand {vph} veh/h on {e!r} exceeds one vehicle per second per route")
             for x in dests:
-                ET.SubElement(root, "flow", {
-                    "id": f"{e}__{x}__{b}", "type": "car", "from": e, "to": x, "begin": f"{begin:g}",
-                    "end": f"{end:g}", "probability": f"{p:.6f}", "departLane": "best", "departSpeed": "max"})
+                ET.SubElement(
+                    root,
+                    "flow",
+                    {
+                        "id": f"{e}__{x}__{b}",
+                        "type": "car",
+                        "from": e,
+                        "to": x,
+                        "begin": f"{begin:g}",
+                        "end": f"{end:g}",
+                        "probability": f"{p:.6f}",
+                        "departLane": "best",
+                        "departSpeed": "max",
+                    },
+                )
     return ET.ElementTree(root), entries
 
 

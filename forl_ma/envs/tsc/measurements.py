@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from forl_ma.envs.tsc.simulation import FastAPI
+
 #: ``"all"``: CO2 of every lane of the network (incl. junction-internal) each second, so the
 #: network total is known; ``"incoming"``: only the controlled incoming lanes (reward term);
 #: ``"none"``: no CO2 read (the ``co2`` reward term is then 0).
@@ -98,8 +100,6 @@ class LaneSampler:
         lane, junction-internal lanes included) is read per *edge* where all of an edge's
         lanes are uncontrolled (one call per edge) and per lane otherwise.
         """
-        from forl_ma.envs.tsc.simulation import FastAPI
-
         self.conn = conn
         self.fast = fast if fast is not None else FastAPI(conn)
         self._other_edges: list[str] = []
@@ -162,10 +162,16 @@ class LaneSampler:
             else:
                 lane_idx, distance, accel = _EMPTY_INT, _EMPTY, _EMPTY
             out[s.id] = SignalMeasurement(
-                now=now, vehicle_lane=lane_idx, vehicle_distance=distance, vehicle_accel=accel,
-                halting=halt_now[ix], vehicles=np.array(counts, dtype=float),
+                now=now,
+                vehicle_lane=lane_idx,
+                vehicle_distance=distance,
+                vehicle_accel=accel,
+                halting=halt_now[ix],
+                vehicles=np.array(counts, dtype=float),
                 outgoing_vehicles=np.array(list(map(get_num, s.outgoing_lanes)), dtype=float),
-                waiting_veh_s=wait[ix], co2_mg=co2[ix], seconds=self._seconds,
+                waiting_veh_s=wait[ix],
+                co2_mg=co2[ix],
+                seconds=self._seconds,
             )
         n = len(self.lanes)
         self._wait, self._co2 = [0.0] * n, [0.0] * n

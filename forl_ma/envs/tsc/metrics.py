@@ -55,13 +55,20 @@ def parse_tripinfo(path: str) -> list[VehicleRecord]:
             continue
         em = ti.find("emissions")
         co2 = float(em.attrib["CO2_abs"]) if em is not None and "CO2_abs" in em.attrib else None
-        out.append(VehicleRecord(
-            vehicle_id=a["id"], vtype=a.get("vType", ""), depart=depart,
-            arrival=float(a.get("arrival", -1)), duration=float(a.get("duration", 0)),
-            waiting_time=float(a.get("waitingTime", 0)), stops=int(float(a.get("waitingCount", 0))),
-            time_loss=float(a.get("timeLoss", 0)), co2_mg=co2,
-            route_length=float(a.get("routeLength", 0)),
-        ))
+        out.append(
+            VehicleRecord(
+                vehicle_id=a["id"],
+                vtype=a.get("vType", ""),
+                depart=depart,
+                arrival=float(a.get("arrival", -1)),
+                duration=float(a.get("duration", 0)),
+                waiting_time=float(a.get("waitingTime", 0)),
+                stops=int(float(a.get("waitingCount", 0))),
+                time_loss=float(a.get("timeLoss", 0)),
+                co2_mg=co2,
+                route_length=float(a.get("routeLength", 0)),
+            )
+        )
     return out
 
 
@@ -89,8 +96,9 @@ def summarize(records: Iterable[VehicleRecord], teleports: int | None = None) ->
     return out
 
 
-def summarize_by(records: Iterable[VehicleRecord],
-                 group: Callable[[VehicleRecord], Hashable]) -> dict[Hashable, dict[str, float]]:
+def summarize_by(
+    records: Iterable[VehicleRecord], group: Callable[[VehicleRecord], Hashable]
+) -> dict[Hashable, dict[str, float]]:
     """:func:`summarize` per group, ``group(record)`` naming each vehicle's group."""
     groups: dict[Hashable, list[VehicleRecord]] = {}
     for r in records:
@@ -107,8 +115,10 @@ def running_metrics(counters: NetworkCounters) -> dict[str, float]:
     """
     c = counters
     return {
-        "departed": float(c.departed), "arrived": float(c.arrived),
-        "teleports": float(c.teleports), "waiting_veh_s": float(c.waiting_veh_s),
+        "departed": float(c.departed),
+        "arrived": float(c.arrived),
+        "teleports": float(c.teleports),
+        "waiting_veh_s": float(c.waiting_veh_s),
         "co2_kg": c.co2_mg / 1e6,
         "network_co2_kg": c.network_co2_mg / 1e6,
         "running_mean_waiting_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
@@ -124,9 +134,12 @@ def counter_episode_metrics(counters: NetworkCounters) -> dict[str, float]:
     """
     c = counters
     return {
-        "vehicles": float(c.departed), "throughput": float(c.arrived),
+        "vehicles": float(c.departed),
+        "throughput": float(c.arrived),
         "mean_waiting_time_s": c.waiting_veh_s / c.departed if c.departed else 0.0,
-        "stops_per_vehicle": float("nan"), "total_co2_kg": float("nan"),
-        "mean_travel_time_s": float("nan"), "mean_time_loss_s": float("nan"),
+        "stops_per_vehicle": float("nan"),
+        "total_co2_kg": float("nan"),
+        "mean_travel_time_s": float("nan"),
+        "mean_time_loss_s": float("nan"),
         "teleports": float(c.teleports),
     }

@@ -48,8 +48,7 @@ class DefaultObservation:
       their far cells 0 (upstream lanes are not followed).
     """
 
-    def __init__(self, obs_distance_m: float = 100.0, cell_length_m: float = 10.0,
-                 time_norm_s: float = 60.0) -> None:
+    def __init__(self, obs_distance_m: float = 100.0, cell_length_m: float = 10.0, time_norm_s: float = 60.0) -> None:
         if obs_distance_m <= 0 or cell_length_m <= 0 or time_norm_s <= 0:
             raise ValueError("obs_distance_m, cell_length_m and time_norm_s must be > 0")
         self.obs_distance_m = float(obs_distance_m)
@@ -93,7 +92,7 @@ class DefaultObservation:
         k = g + 2
         volume = np.bincount(lane_app, weights=m.vehicles, minlength=n_app) * inv_cap
         np.minimum(volume, 1.0, out=volume)
-        obs[k:k + n_app] = volume
+        obs[k : k + n_app] = volume
         k += n_app
         d = m.vehicle_distance
         if d.size:  # d >= 0 always (a lane position never exceeds the lane length)

@@ -88,8 +88,14 @@ class TSCParallelEnv(ParallelEnv):
 
     metadata = {"name": "tsc_v0", "render_modes": ["human", "rgb_array"], "is_parallelizable": True}
 
-    def __init__(self, net_file: str | None = None, route_file: str | None = None, *,
-                 config: TrafficConfig | None = None, **settings: Any) -> None:
+    def __init__(
+        self,
+        net_file: str | None = None,
+        route_file: str | None = None,
+        *,
+        config: TrafficConfig | None = None,
+        **settings: Any,
+    ) -> None:
         self.config = cfg = self._build_config(net_file, route_file, config, settings)
         self.render_mode = cfg.render_mode
         self.backend = cfg.backend
@@ -102,8 +108,13 @@ class TSCParallelEnv(ParallelEnv):
         self._net = read_net(cfg.net_file)
         #: agent id → :class:`TrafficSignal` (static description + per-episode dynamics).
         self.signals: dict[str, TrafficSignal] = build_signals(
-            self._net, cfg.net_file, tls_ids=cfg.tls_ids, delta_t=cfg.delta_t, yellow_time=cfg.yellow_time,
-            all_red_time=cfg.all_red_time, min_green=cfg.min_green,
+            self._net,
+            cfg.net_file,
+            tls_ids=cfg.tls_ids,
+            delta_t=cfg.delta_t,
+            yellow_time=cfg.yellow_time,
+            all_red_time=cfg.all_red_time,
+            min_green=cfg.min_green,
         )
         for tid in self.sumo_programs:
             if tid not in self.signals:
@@ -152,8 +163,10 @@ class TSCParallelEnv(ParallelEnv):
                     settings[new] = value
         unknown = sorted(set(settings) - set(TrafficConfig.field_names()))
         if unknown:
-            raise TypeError(f"unknown keyword arguments {unknown}; the env accepts "
-                            f"{sorted(TrafficConfig.field_names()) + ['config']}")
+            raise TypeError(
+                f"unknown keyword arguments {unknown}; the env accepts "
+                f"{sorted(TrafficConfig.field_names()) + ['config']}"
+            )
         if net_file is None:
             raise TypeError("net_file is required (a SUMO .net.xml)")
         return TrafficConfig(net_file=net_file, route_file=route_file, **settings)
@@ -209,8 +222,9 @@ class TSCParallelEnv(ParallelEnv):
         if seed is not None:
             self._base_seed, self._episode = int(seed), 0
         episode_seed = self._base_seed + self._episode
-        self.sim = Simulation(sumo_command(self.config, self.files, episode_seed), backend=self.backend,
-                              gui=self.render_mode == "human")
+        self.sim = Simulation(
+            sumo_command(self.config, self.files, episode_seed), backend=self.backend, gui=self.render_mode == "human"
+        )
         self._episode += 1
         self.vehicle_records, self.episode_metrics = [], None
         try:

@@ -13,8 +13,17 @@ from typing import Any
 
 import numpy as np
 
-SIGNAL_COLOURS = {"G": "#1a9850", "g": "#66bd63", "y": "#fee08b", "Y": "#fee08b", "r": "#d73027", "s": "#d73027",
-                  "u": "#fdae61", "o": "#bbbbbb", "O": "#bbbbbb"}
+SIGNAL_COLOURS = {
+    "G": "#1a9850",
+    "g": "#66bd63",
+    "y": "#fee08b",
+    "Y": "#fee08b",
+    "r": "#d73027",
+    "s": "#d73027",
+    "u": "#fdae61",
+    "o": "#bbbbbb",
+    "O": "#bbbbbb",
+}
 
 
 class TopDownRenderer:
@@ -28,9 +37,15 @@ class TopDownRenderer:
 
     def __init__(self, net: Any, size_px: int = 600, around_signals_m: float | None = 150.0):
         self.size_px = size_px
-        self.lane_shapes = [np.asarray(lane.getShape()) for edge in net.getEdges() if not edge.getID().startswith(":")
-                            for lane in edge.getLanes()]
-        self.lane_end = {lane.getID(): np.asarray(lane.getShape()[-2:]) for edge in net.getEdges() for lane in edge.getLanes()}
+        self.lane_shapes = [
+            np.asarray(lane.getShape())
+            for edge in net.getEdges()
+            if not edge.getID().startswith(":")
+            for lane in edge.getLanes()
+        ]
+        self.lane_end = {
+            lane.getID(): np.asarray(lane.getShape()[-2:]) for edge in net.getEdges() for lane in edge.getLanes()
+        }
         (xmin, ymin), (xmax, ymax) = net.getBBoxXY()
         pad = 5.0
         self.xlim, self.ylim = (xmin - pad, xmax + pad), (ymin - pad, ymax + pad)
@@ -70,14 +85,25 @@ class TopDownRenderer:
                 if lane is None or index >= len(state) or lane not in self.lane_end:
                     continue
                 (x0, y0), (x1, y1) = self.lane_end[lane]
-                ax.plot([x0 + 0.85 * (x1 - x0), x1], [y0 + 0.85 * (y1 - y0), y1],
-                        color=SIGNAL_COLOURS.get(state[index], "black"), linewidth=3, solid_capstyle="butt")
+                ax.plot(
+                    [x0 + 0.85 * (x1 - x0), x1],
+                    [y0 + 0.85 * (y1 - y0), y1],
+                    color=SIGNAL_COLOURS.get(state[index], "black"),
+                    linewidth=3,
+                    solid_capstyle="butt",
+                )
         ids = conn.vehicle.getIDList()
         if ids:
             pos = np.array([conn.vehicle.getPosition(v) for v in ids])
             speed = np.array([conn.vehicle.getSpeed(v) for v in ids])
             ax.scatter(pos[:, 0], pos[:, 1], c=speed, cmap="viridis", vmin=0.0, vmax=max_speed, s=12, zorder=3)
-        ax.text(0.01, 0.99, f"t = {conn.simulation.getTime():.0f} s   vehicles {len(ids)}", transform=ax.transAxes,
-                va="top", fontsize=9)
+        ax.text(
+            0.01,
+            0.99,
+            f"t = {conn.simulation.getTime():.0f} s   vehicles {len(ids)}",
+            transform=ax.transAxes,
+            va="top",
+            fontsize=9,
+        )
         canvas.draw()
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()

@@ -36,8 +36,9 @@ def reward_terms(m: SignalMeasurement, hard_brake_ms2: float = HARD_BRAKE_MS2) -
     }
 
 
-def weighted_reward(terms: Mapping[str, float], weights: Mapping[str, float] = DEFAULT_WEIGHTS,
-                    scale: float = 1.0) -> float:
+def weighted_reward(
+    terms: Mapping[str, float], weights: Mapping[str, float] = DEFAULT_WEIGHTS, scale: float = 1.0
+) -> float:
     """``scale · Σ_k weights[k] · terms[k]`` (terms missing from ``weights`` count 0)."""
     return float(scale * sum(w * terms.get(k, 0.0) for k, w in weights.items()))
 

@@ -112,9 +112,7 @@ def is_green_phase(state: str) -> bool:
 def _check_pair(current: str, target: str) -> None:
     check_state(current), check_state(target)
     if len(current) != len(target):
-        raise ValueError(
-            f"states have different lengths: {current!r} ({len(current)}) vs {target!r} ({len(target)})"
-        )
+        raise ValueError(f"states have different lengths: {current!r} ({len(current)}) vs {target!r} ({len(target)})")
 
 
 def yellow_state(current: str, target: str) -> str:
@@ -172,8 +170,14 @@ class PhaseClock:
 
     __slots__ = ("greens", "yellow", "all_red", "green", "pending")
 
-    def __init__(self, greens: Sequence[str], yellow: float, all_red: float = 0.0, green: int = 0,
-                 pending: Sequence[tuple[str, float]] = ()) -> None:
+    def __init__(
+        self,
+        greens: Sequence[str],
+        yellow: float,
+        all_red: float = 0.0,
+        green: int = 0,
+        pending: Sequence[tuple[str, float]] = (),
+    ) -> None:
         self.greens = tuple(greens)
         self.yellow = yellow
         self.all_red = all_red
@@ -262,8 +266,9 @@ def states_per_second(segments: Sequence[Segment], start: float, seconds: int) -
     return out
 
 
-def replay_states(greens: Sequence[str], actions: Sequence[int], *, step: int, yellow: int,
-                  all_red: int = 0, green: int = 0) -> list[str]:
+def replay_states(
+    greens: Sequence[str], actions: Sequence[int], *, step: int, yellow: int, all_red: int = 0, green: int = 0
+) -> list[str]:
     """Per-second states a light shows when deciding ``actions`` every ``step`` s.
 
     Args:

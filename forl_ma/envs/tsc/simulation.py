@@ -94,13 +94,28 @@ class FastAPI:
             raw = libsumo._libsumo if conn is libsumo else None
         except ImportError:  # pragma: no cover
             raw = None
-        if raw is not None and all(hasattr(raw, n) for n in (
-                "simulation_step", "lane_getLastStepVehicleIDs", "vehicle_getLanePosition",
-                "vehicle_getAcceleration", "lane_getLastStepVehicleNumber",
-                "lane_getLastStepHaltingNumber", "lane_getCO2Emission", "edge_getCO2Emission",
-                "simulation_getTime", "simulation_getParameter", "simulation_getArrivedIDList",
-                "vehicle_getIDList", "vehicle_getTypeID", "vehicle_getDeparture", "vehicle_getParameter",
-                "vehicle_getTimeLoss", "vehicle_getDistance")):
+        if raw is not None and all(
+            hasattr(raw, n)
+            for n in (
+                "simulation_step",
+                "lane_getLastStepVehicleIDs",
+                "vehicle_getLanePosition",
+                "vehicle_getAcceleration",
+                "lane_getLastStepVehicleNumber",
+                "lane_getLastStepHaltingNumber",
+                "lane_getCO2Emission",
+                "edge_getCO2Emission",
+                "simulation_getTime",
+                "simulation_getParameter",
+                "simulation_getArrivedIDList",
+                "vehicle_getIDList",
+                "vehicle_getTypeID",
+                "vehicle_getDeparture",
+                "vehicle_getParameter",
+                "vehicle_getTimeLoss",
+                "vehicle_getDistance",
+            )
+        ):
             self.lane_halting = raw.lane_getLastStepHaltingNumber
             self.lane_co2 = raw.lane_getCO2Emission
             self.edge_co2 = raw.edge_getCO2Emission
@@ -130,7 +145,11 @@ class FastAPI:
             v = conn.vehicle
             self.arrived_ids, self.vehicle_ids = conn.simulation.getArrivedIDList, v.getIDList
             self.vehicle_type, self.vehicle_departure = v.getTypeID, v.getDeparture
-            self.vehicle_param, self.vehicle_time_loss, self.vehicle_distance = v.getParameter, v.getTimeLoss, v.getDistance
+            self.vehicle_param, self.vehicle_time_loss, self.vehicle_distance = (
+                v.getParameter,
+                v.getTimeLoss,
+                v.getDistance,
+            )
 
 
 class Simulation:

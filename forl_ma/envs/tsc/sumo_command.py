@@ -25,12 +25,33 @@ def sumo_command(config: TrafficConfig, files: ScenarioFiles, seed: int) -> list
         the user's ``sumo_args``.
     """
     user = list(config.sumo_args)
-    args = ["-n", config.net_file, "-r", files.route_file, "--seed", str(seed),
-            "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
-            "--time-to-teleport", str(config.time_to_teleport), "--begin", str(config.begin_seconds)]
+    args = [
+        "-n",
+        config.net_file,
+        "-r",
+        files.route_file,
+        "--seed",
+        str(seed),
+        "--no-step-log",
+        "true",
+        "--no-warnings",
+        "true",
+        "--duration-log.disable",
+        "true",
+        "--time-to-teleport",
+        str(config.time_to_teleport),
+        "--begin",
+        str(config.begin_seconds),
+    ]
     if config.emissions_device:  # per-vehicle CO2 is only in the tripinfo file
-        args += ["--tripinfo-output", files.tripinfo, "--tripinfo-output.write-unfinished", "true",
-                 "--device.emissions.probability", "1"]
+        args += [
+            "--tripinfo-output",
+            files.tripinfo,
+            "--tripinfo-output.write-unfinished",
+            "true",
+            "--device.emissions.probability",
+            "1",
+        ]
     elif config.vehicle_records:
         opts = list(TRIP_RECORDER_ARGS)
         args += [x for k, v in zip(opts[::2], opts[1::2]) if k not in user for x in (k, v)]

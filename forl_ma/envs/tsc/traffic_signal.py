@@ -101,8 +101,12 @@ class TrafficSignal:
         if yellow_time is None:  # take the network's own yellow duration
             ys = [p.duration for p in self.fixed_program if "y" in p.state.lower()]
             yellow_time = int(round(max(ys))) if ys else 3
-        for name, v in (("delta_t", delta_t), ("yellow_time", yellow_time),
-                        ("all_red_time", all_red_time), ("min_green", min_green)):
+        for name, v in (
+            ("delta_t", delta_t),
+            ("yellow_time", yellow_time),
+            ("all_red_time", all_red_time),
+            ("min_green", min_green),
+        ):
             if int(v) != v or v < 0:
                 raise ValueError(f"{name} must be a non-negative integer number of seconds, got {v!r}")
         if delta_t < 1:
@@ -130,8 +134,9 @@ class TrafficSignal:
         in_idx = {ln: i for i, ln in enumerate(self.incoming_lanes)}
         out_idx = {ln: i for i, ln in enumerate(self.outgoing_lanes)}
         self.phase_movements: tuple[tuple[tuple[int, int], ...], ...] = tuple(
-            tuple(sorted({(in_idx[lk.in_lane], out_idx[lk.out_lane])
-                          for lk in self.links if g[lk.index] in GREEN_CHARS}))
+            tuple(
+                sorted({(in_idx[lk.in_lane], out_idx[lk.out_lane]) for lk in self.links if g[lk.index] in GREEN_CHARS})
+            )
             for g in self.green_phases
         )
         #: incoming-lane indices with a green link in each phase.
@@ -140,8 +145,7 @@ class TrafficSignal:
         )
         #: incoming-lane indices with a *protected* (``G``) link in each phase (greedy queue).
         self.phase_priority_lanes: tuple[tuple[int, ...], ...] = tuple(
-            tuple(sorted({in_idx[lk.in_lane] for lk in self.links if g[lk.index] == "G"}))
-            for g in self.green_phases
+            tuple(sorted({in_idx[lk.in_lane] for lk in self.links if g[lk.index] == "G"})) for g in self.green_phases
         )
         self._conn = None
         self._reset_state(0.0)
@@ -166,8 +170,9 @@ class TrafficSignal:
     def transition(self, current: int, target: int) -> list[tuple[str, int]]:
         """Signal states and durations [s] shown between green ``current`` and ``target``
         (:func:`~forl_ma.envs.tsc.signal_rules.transition_states`)."""
-        return transition_states(self.green_phases[current], self.green_phases[target],
-                                 self.yellow_time, self.all_red_time)
+        return transition_states(
+            self.green_phases[current], self.green_phases[target], self.yellow_time, self.all_red_time
+        )
 
     def fixed_time_green(self, sim_time: float) -> int:
         """Green index the network's own program shows (or switches to next) at ``sim_time`` [s]."""
@@ -243,10 +248,14 @@ class TrafficSignal:
         if not 0 <= action < self.n_green:
             raise ValueError(f"signal {self.id!r}: action {action!r} outside Discrete({self.n_green})")
         if action != self.clock.green and self._locked(now):
-            why = "a transition is running" if self.clock.pending else (
-                f"green {self.green} shown {self.time_in_green(now):g} s < min_green {self.min_green} s")
-            raise ValueError(f"signal {self.id!r}: action {action} not allowed at t={now:g} s ({why}); "
-                             "see info['action_mask']")
+            why = (
+                "a transition is running"
+                if self.clock.pending
+                else (f"green {self.green} shown {self.time_in_green(now):g} s < min_green {self.min_green} s")
+            )
+            raise ValueError(
+                f"signal {self.id!r}: action {action} not allowed at t={now:g} s ({why}); see info['action_mask']"
+            )
 
     def apply_action(self, action: int, now: float) -> bool:
         """Apply a decision already accepted by :meth:`check_action`; returns whether a
@@ -293,5 +302,7 @@ class TrafficSignal:
         return self._shown
 
     def __repr__(self) -> str:
-        return (f"TrafficSignal({self.id!r}, greens={self.n_green}, lanes={len(self.incoming_lanes)}, "
-                f"yellow={self.yellow_time}s, all_red={self.all_red_time}s)")
+        return (
+            f"TrafficSignal({self.id!r}, greens={self.n_green}, lanes={len(self.incoming_lanes)}, "
+            f"yellow={self.yellow_time}s, all_red={self.all_red_time}s)"
+        )

@@ -46,11 +46,16 @@ class TripRecorder:
         f = self.fast
         depart = f.vehicle_departure(vid)
         return VehicleRecord(
-            vehicle_id=vid, vtype=f.vehicle_type(vid), depart=depart, arrival=arrival,
+            vehicle_id=vid,
+            vtype=f.vehicle_type(vid),
+            depart=depart,
+            arrival=arrival,
             duration=end - depart,
             waiting_time=float(f.vehicle_param(vid, "device.tripinfo.waitingTime")),
             stops=int(f.vehicle_param(vid, "device.tripinfo.waitingCount")),
-            time_loss=f.vehicle_time_loss(vid), co2_mg=None, route_length=f.vehicle_distance(vid),
+            time_loss=f.vehicle_time_loss(vid),
+            co2_mg=None,
+            route_length=f.vehicle_distance(vid),
         )
 
     def sample(self, now: float) -> None:
