@@ -42,18 +42,19 @@ ActionSpec = PrimitiveAction
 class AgentTrajectories:
     """One agent's recorded steps in one split, in time order, episodes contiguous.
 
-    :ivar obs: (N, d) float32, the env's own observation flattened (for a FoRL agent *without*
-        the forecast feedback, so that every agent is probed on the same inputs).
-    :ivar actions: (N,) int64 executed actions (discrete) or (N, d) float32 (continuous).
-    :ivar episode: (N,) int64 episode index within the split (non-decreasing).
-    :ivar t: (N,) int64 step index inside the episode (0 at reset).
-    :ivar policy_obs: (N, d') float32 what the policy actually saw (FoRL: obs ⊕ feedback), only
-        when it differs from ``obs``.
-    :ivar forecasts: (N, L) int64 / (N, L, d) float32 announcements (FoRL agents only).
-    :ivar forecast_probs: (N, L) float32 probability of each announced action (FoRL discrete).
-    :ivar probs: (N, n) float32 executed-action probabilities (discrete, when known).
-    :ivar action_mean: (N, d) float32 action mean (continuous, when known).
-    :ivar hidden: (N, H) float32 actor's last hidden layer activations (when the policy has one).
+    Attributes:
+        obs: (N, d) float32, the env's own observation flattened (for a FoRL agent *without*
+            the forecast feedback, so that every agent is probed on the same inputs).
+        actions: (N,) int64 executed actions (discrete) or (N, d) float32 (continuous).
+        episode: (N,) int64 episode index within the split (non-decreasing).
+        t: (N,) int64 step index inside the episode (0 at reset).
+        policy_obs: (N, d') float32 what the policy actually saw (FoRL: obs ⊕ feedback), only
+            when it differs from ``obs``.
+        forecasts: (N, L) int64 / (N, L, d) float32 announcements (FoRL agents only).
+        forecast_probs: (N, L) float32 probability of each announced action (FoRL discrete).
+        probs: (N, n) float32 executed-action probabilities (discrete, when known).
+        action_mean: (N, d) float32 action mean (continuous, when known).
+        hidden: (N, H) float32 actor's last hidden layer activations (when the policy has one).
     """
 
     obs: np.ndarray

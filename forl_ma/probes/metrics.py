@@ -49,9 +49,11 @@ def acc_seq(predicted, actual) -> float:
     """Full-sequence accuracy Acc_seq(h), eq. 2: the share of samples whose whole predicted
     sequence equals the actual one.
 
-    :param predicted: (N, h) discrete forecasts (or (N, h, d): all components must match).
-    :param actual: same shape, the executed actions.
-    :return: a fraction in [0, 1] (not percent).
+    Args:
+        predicted: (N, h) discrete forecasts (or (N, h, d): all components must match).
+        actual: same shape, the executed actions.
+    Returns:
+        a fraction in [0, 1] (not percent).
     """
     p, a = _as_pair(predicted, actual)
     eq = p == a
@@ -62,8 +64,9 @@ def err_seq(predicted, actual) -> float:
     """Accumulated sequence error Err_seq(h), eq. 3: mean over samples of
     Σ_{k} ‖Â_k − A_k‖₂ (continuous actions, in the action's own units).
 
-    :param predicted: (N, h, d) forecasts; (N, h) is read as d = 1.
-    :param actual: same shape.
+    Args:
+        predicted: (N, h, d) forecasts; (N, h) is read as d = 1.
+        actual: same shape.
     """
     p, a = _as_pair(predicted, actual)
     p = p.astype(np.float64)
@@ -131,8 +134,10 @@ def bits_per_action(actions, n: int | None = None, low=None, high=None, bins: in
 def valid_starts(episode: np.ndarray, h: int) -> np.ndarray:
     """Indices i of a flat per-step array such that i, i+1, ..., i+h-1 lie in the same episode.
 
-    :param episode: (N,) episode id per step; steps of one episode are contiguous and in order.
-    :raises ValueError: if no step has h steps left in its episode (horizon longer than episodes).
+    Args:
+        episode: (N,) episode id per step; steps of one episode are contiguous and in order.
+    Raises:
+        ValueError: if no step has h steps left in its episode (horizon longer than episodes).
     """
     episode = np.asarray(episode)
     if episode.ndim != 1 or episode.shape[0] == 0:
@@ -163,10 +168,11 @@ def internal_forecast(forecasts, actions, episode, h: int) -> float:
     wrapper's ledger applies online (:class:`forl_ma.forl.outcomes.IFWindow`); element 0 is the
     executed action by definition.
 
-    :param forecasts: (N, L) discrete or (N, L, d) continuous; row t is what was announced at t
-        (element 0 = executed A_t, element k = forecast for t+k).
-    :param actions: (N,) or (N, d) executed actions, same step order.
-    :param episode: (N,) episode ids (contiguous).
+    Args:
+        forecasts: (N, L) discrete or (N, L, d) continuous; row t is what was announced at t
+            (element 0 = executed A_t, element k = forecast for t+k).
+        actions: (N,) or (N, d) executed actions, same step order.
+        episode: (N,) episode ids (contiguous).
     """
     f = np.asarray(forecasts)
     a = np.asarray(actions)
@@ -203,8 +209,11 @@ def variable_length_forecast(
     * ``retention[τ][h]``: share of (valid) steps t whose sequence is kept up to h;
     * ``accuracy[τ][h]``: full-sequence accuracy (eq. 2) among the kept steps (NaN if none).
 
-    :param forecasts: (N, L) announced actions; :param forecast_probs: (N, L) their probabilities.
-    :return: {"thresholds": [...], "horizons": [...], "retention": {τ: {h: x}}, "accuracy": {...}}.
+    Args:
+        forecasts: (N, L) announced actions.
+        forecast_probs: (N, L) their probabilities.
+    Returns:
+        {"thresholds": [...], "horizons": [...], "retention": {τ: {h: x}}, "accuracy": {...}}.
     """
     f = np.asarray(forecasts)
     p = np.asarray(forecast_probs, dtype=np.float64)

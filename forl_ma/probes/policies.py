@@ -45,12 +45,13 @@ def stack_observations(observations: list) -> np.ndarray | dict[str, np.ndarray]
 class PolicyOutput:
     """Batched output of a policy.
 
-    :ivar actions: what is sent to the env: (B,) int discrete, (B, L) int for a FoRL discrete
-        agent (augmented action), (B, d) / (B, L·d) float continuous.
-    :ivar probs: discrete: (B, n) probabilities of the action (for a FoRL agent (B, L, n), one
-        row per head); ``None`` if unknown.
-    :ivar mean: continuous: (B, d) (or (B, L·d)) mean of the action distribution; else ``None``.
-    :ivar hidden: (B, H) last hidden layer activations of the actor, or ``None``.
+    Attributes:
+        actions: what is sent to the env: (B,) int discrete, (B, L) int for a FoRL discrete
+            agent (augmented action), (B, d) / (B, L·d) float continuous.
+        probs: discrete: (B, n) probabilities of the action (for a FoRL agent (B, L, n), one
+            row per head); ``None`` if unknown.
+        mean: continuous: (B, d) (or (B, L·d)) mean of the action distribution; else ``None``.
+        hidden: (B, H) last hidden layer activations of the actor, or ``None``.
     """
 
     actions: np.ndarray
@@ -157,12 +158,13 @@ def _as_policy_input(space, obs) -> np.ndarray | dict[str, np.ndarray]:
 class CallablePolicy(ProbePolicy):
     """A policy given as functions of the observation.
 
-    :param fn: ``fn(obs) -> action`` on a single observation (``batched=False``) or
-        ``fn(obs_batch) -> actions`` (``batched=True``).
-    :param probs_fn: optional, same calling convention, returns action probabilities (discrete)
-        or the action mean (continuous, with ``continuous=True``).
-    :param markov: ``False`` for controllers with internal state (clock); see module doc.
-    :param reset_fn: optional ``reset_fn(seed)`` called at episode start.
+    Args:
+        fn: ``fn(obs) -> action`` on a single observation (``batched=False``) or
+            ``fn(obs_batch) -> actions`` (``batched=True``).
+        probs_fn: optional, same calling convention, returns action probabilities (discrete)
+            or the action mean (continuous, with ``continuous=True``).
+        markov: ``False`` for controllers with internal state (clock); see module doc.
+        reset_fn: optional ``reset_fn(seed)`` called at episode start.
     """
 
     def __init__(

@@ -39,9 +39,10 @@ __all__ = ["ProbeConfig", "probe_agent", "probe_dataset", "format_table", "write
 class ProbeConfig:
     """Which probes to run and how.
 
-    :ivar horizons: forecast horizons h.
-    :ivar model: Transformer/training settings shared by SAP, SAP_IS and WMU.
-    :ivar thresholds: τ values of the variable-length forecast (Fig. 4b).
+    Attributes:
+        horizons: forecast horizons h.
+        model: Transformer/training settings shared by SAP, SAP_IS and WMU.
+        thresholds: τ values of the variable-length forecast (Fig. 4b).
     """
 
     horizons: tuple[int, ...] = (2, 5, 10)

@@ -113,10 +113,11 @@ class _SAPNet(nn.Module):
 class SAP:
     """Supervised action predictor for one agent.
 
-    :param spec: the agent's primitive action space.
-    :param horizons: the horizons h to report; the model predicts max(horizons) steps.
-    :param use_hidden: ``True`` for SAP_IS (needs recorded ``hidden``).
-    :param cfg: Transformer/training settings (paper defaults).
+    Args:
+        spec: the agent's primitive action space.
+        horizons: the horizons h to report; the model predicts max(horizons) steps.
+        use_hidden: ``True`` for SAP_IS (needs recorded ``hidden``).
+        cfg: Transformer/training settings (paper defaults).
     """
 
     def __init__(
@@ -197,8 +198,9 @@ class SAP:
     def evaluate(self, data: AgentTrajectories, horizons=None, subset: np.ndarray | None = None) -> dict[int, float]:
         """Acc_seq(h) (discrete, fraction) or Err_seq(h) (continuous) for each horizon.
 
-        :param subset: optional step indices (duplicates allowed, e.g. nearest-neighbour
-            matches); for each h only those with t+h-1 inside the episode are scored.
+        Args:
+            subset: optional step indices (duplicates allowed, e.g. nearest-neighbour
+                matches); for each h only those with t+h-1 inside the episode are scored.
         """
         data.require_nonempty("evaluation split")
         horizons = self.horizons if horizons is None else [int(h) for h in horizons]

@@ -71,10 +71,11 @@ class _DynNet(nn.Module):
 class WMU:
     """World-model unrolling forecaster for one agent.
 
-    :param spec: primitive action space of the agent.
-    :param horizons: horizons to report; unrolls max(horizons) - 1 imagined steps.
-    :param forl: ``None`` for a plain policy, else ``{"horizon": L, "feedback": bool}`` of the
-        FoRL wrapper the policy was trained in (its input is then ŝ ⊕ feedback).
+    Args:
+        spec: primitive action space of the agent.
+        horizons: horizons to report; unrolls max(horizons) - 1 imagined steps.
+        forl: ``None`` for a plain policy, else ``{"horizon": L, "feedback": bool}`` of the
+            FoRL wrapper the policy was trained in (its input is then ŝ ⊕ feedback).
     """
 
     def __init__(

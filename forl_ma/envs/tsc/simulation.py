@@ -155,14 +155,10 @@ class FastAPI:
 class Simulation:
     """One running SUMO simulation (a thin wrapper; knows nothing of signals or RL).
 
-    Parameters
-    ----------
-    args:
-        SUMO command-line options without the binary (e.g. ``["-n", net, "-r", rou]``).
-    backend:
-        ``"libsumo"`` (fast, in-process, one per process) or ``"traci"`` (child process).
-    gui:
-        Start ``sumo-gui`` (traci backend only).
+    Args:
+        args: SUMO command-line options without the binary (e.g. ``["-n", net, "-r", rou]``).
+        backend: ``"libsumo"`` (fast, in-process, one per process) or ``"traci"`` (child process).
+        gui: Start ``sumo-gui`` (traci backend only).
     """
 
     def __init__(self, args: Sequence[str], backend: str = "libsumo", gui: bool = False) -> None:

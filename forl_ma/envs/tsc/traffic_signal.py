@@ -52,20 +52,13 @@ class Link:
 class TrafficSignal:
     """Static description and per-episode dynamics of one SUMO traffic light.
 
-    Parameters
-    ----------
-    tls_id:
-        SUMO tls id (also the agent id).
-    program:
-        The network's own program (``ProgramPhase`` list) — the fixed-time plan.
-    links:
-        Controlled links ordered by signal index.
-    lane_lengths:
-        Length [m] of every incoming lane.
-    delta_t, yellow_time, all_red_time, min_green:
-        Decision period and transition timings [s] (integers).
-    program_id:
-        The network's program id (for switching back to it).
+    Args:
+        tls_id: SUMO tls id (also the agent id).
+        program: The network's own program (``ProgramPhase`` list) — the fixed-time plan.
+        links: Controlled links ordered by signal index.
+        lane_lengths: Length [m] of every incoming lane.
+        delta_t, yellow_time, all_red_time, min_green: Decision period and transition timings [s] (integers).
+        program_id: The network's program id (for switching back to it).
     """
 
     def __init__(
