@@ -25,7 +25,8 @@ Episode end
 Arguments
     Every field of :class:`forl_ma.envs.tsc.config.TrafficConfig` as a keyword (``seed``,
     ``episode_seconds``, ``delta_t``, ``yellow_time``, ``min_green``, ``demand``, ``co2``,
-    ``observation``, ``reward``, ...), and ``glosa=`` (GLOSA vehicles, :mod:`forl_ma.glosa`).
+    ``observation``, ``reward``, ...). GLOSA vehicles are attached from outside:
+    ``build_env(EnvSpec(..., glosa={...}))`` (:mod:`forl_ma.envs.spec`, :mod:`forl_ma.glosa`).
     Default routes: the shipped ``"paper"`` demand profile (100-750 veh/h per approach over
     3600 s, made by ``scripts/generate_networks.py``); ``demand=...`` generates other traffic
     (:mod:`forl_ma.envs.tsc.demand`).

@@ -22,8 +22,8 @@ Episode end
     :mod:`forl_ma.envs.tsc.parallel_env`).
 Arguments
     ``net_file`` (required), ``route_file`` or ``demand``, and every other field of
-    :class:`forl_ma.envs.tsc.config.TrafficConfig` as a keyword; ``glosa=`` adds GLOSA
-    vehicles. ``yellow_time`` defaults to the network's own yellow duration here.
+    :class:`forl_ma.envs.tsc.config.TrafficConfig` as a keyword (GLOSA vehicles are attached
+    from outside: ``build_env(EnvSpec(..., glosa={...}))``). ``yellow_time`` defaults to the network's own yellow duration here.
 Version history
     v0: initial release.
 
