@@ -1,7 +1,10 @@
 """Learning check on a third-party cooperative PettingZoo env: FoRL (RC+LC) against PPO over seeds.
 
-The env is not one of ours: by default mpe2's ``simple_spread_v4`` (3 agents cover 3 landmarks,
-discrete actions, 25-step episodes), loaded by import path exactly as a user's env would be.
+The env is not one of ours: by default PettingZoo SISL's ``pursuit_v6`` at a size PPO learns on
+2 cores (2 pursuers, 2 random evaders, 8×8 grid, a catch needs 1 pursuer, 100-step episodes,
+5×5 view), loaded by import path exactly as a user's env would be. (mpe2's ``simple_spread_v4``
+did not learn at 300k agent-steps here: PPO −26 → −20 per agent-episode against a uniform random
+policy's −19.4; pursuit at its default size did not learn at 28k steps either.)
 All agents share one policy (parameter sharing). For each seed and method the script trains,
 evaluates the deterministic policy (r_env, IF(h)), measures the executed action's entropy (a
 collapsed policy forecasts itself trivially: IF is only meaningful beside a non-zero entropy),
@@ -14,8 +17,11 @@ step under a random policy — so κ follows the env's own reward scale.
 "Keeps ≥ 90 % of PPO's return" on an env whose returns are negative is measured against the
 random policy: (r_FoRL − r_random) / (r_PPO − r_random) ≥ 0.9.
 
-    python benchmarks/third_party_learning.py                  # 3 seeds, 300k agent-steps each
+    python benchmarks/third_party_learning.py                  # 3 seeds, 200k agent-steps each
     python benchmarks/third_party_learning.py --quick          # smoke run (seconds)
+    # seeds in parallel processes, then one table:
+    for s in 0 1 2; do python benchmarks/third_party_learning.py --seeds $s --out results/tp/s$s & done; wait
+    python benchmarks/third_party_learning.py --combine results/tp/s0 results/tp/s1 results/tp/s2 --out results/tp
 
 Prints a markdown table (mean ± std over seeds) and writes ``results/third_party/`` (per-run
 JSON rows, ``table.csv``, ``summary.json``).
@@ -59,6 +65,18 @@ class ImportedEnv:
         return FoRLWrapper(env, **self.forl) if self.forl else env
 
 
+#: the pursuit size PPO learns on within 200k agent-steps on 2 cores
+PURSUIT_SMALL = {
+    "n_pursuers": 2,
+    "n_evaders": 2,
+    "x_size": 8,
+    "y_size": 8,
+    "max_cycles": 100,
+    "obs_range": 5,
+    "n_catch": 1,
+}
+
+
 def random_controllers(env):
     """Uniformly random, seeded controllers for every agent (the reference for relative returns)."""
 
@@ -76,6 +94,9 @@ def random_controllers(env):
 def executed_entropy(model, obs_batch: np.ndarray) -> float:
     """Mean entropy [nats] of the executed action's distribution over ``obs_batch`` (head 0)."""
     policy = model.policy
+    shape = model.observation_space.shape
+    if shape and obs_batch.ndim == 2 and obs_batch.shape[1] == int(np.prod(shape)):
+        obs_batch = obs_batch.reshape((-1, *shape))  # datasets store flat rows; the policy wants its own shape
     with th.no_grad():
         obs_t, _ = policy.obs_to_tensor(obs_batch)
         dist = policy.get_distribution(obs_t).distribution
@@ -85,9 +106,9 @@ def executed_entropy(model, obs_batch: np.ndarray) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--env", default="mpe2.simple_spread_v4")
-    p.add_argument("--env-kwargs", type=json.loads, default={"max_cycles": 25, "continuous_actions": False})
-    p.add_argument("--timesteps", type=int, default=300_000, help="agent-steps per run")
+    p.add_argument("--env", default="pettingzoo.sisl.pursuit_v6")
+    p.add_argument("--env-kwargs", type=json.loads, default=PURSUIT_SMALL)
+    p.add_argument("--timesteps", type=int, default=200_000, help="agent-steps per run")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--horizon", type=int, default=5)
     p.add_argument("--kappa", type=float, default=None, help="default: suggest_kappa(share=--kappa-share)")
@@ -99,7 +120,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sap-epochs", type=int, default=20)
     p.add_argument("--quick", action="store_true", help="smoke run: 1 seed, tiny budgets")
     p.add_argument("--out", default="results/third_party")
+    p.add_argument(
+        "--combine",
+        nargs="+",
+        default=None,
+        metavar="DIR",
+        help="only merge the rows of earlier runs' --out folders into one table in --out",
+    )
     a = p.parse_args(argv)
+    if a.combine:
+        return combine([Path(d) for d in a.combine], Path(a.out))
     if a.quick:
         a.timesteps, a.seeds, a.eval_episodes, a.probe_steps, a.sap_epochs = 2048, [0], 2, [600, 200, 200], 1
     out = Path(a.out)
@@ -189,6 +219,7 @@ def main(argv: list[str] | None = None) -> int:
             "seeds": a.seeds,
             "kappa": kappa,
             "kappa_share": a.kappa_share,
+            "horizon": a.horizon,
             "random_r_env": random_eval["r_env_mean"],
             "reward_scale": r_scale,
             "lam": a.lam,
@@ -200,6 +231,29 @@ def main(argv: list[str] | None = None) -> int:
         },
     )
     print(format_summary(summary, a.horizon))
+    return 0
+
+
+def combine(folders: list[Path], out: Path) -> int:
+    """Merge ``rows.json`` of several runs (e.g. one per seed) into one table and summary."""
+    metas = [json.loads((f / "summary.json").read_text()) for f in folders]
+    rows = [row for f in folders for row in json.loads((f / "rows.json").read_text())]
+    keys = ("env", "env_kwargs", "timesteps", "kappa", "lam")
+    if any(any(m[k] != metas[0][k] for k in keys) for m in metas):
+        raise SystemExit(f"the folders were run with different settings ({', '.join(keys)} must agree)")
+    horizon = int(metas[0].get("horizon", 5))
+    summary = summarise(rows, horizon, metas[0]["random_r_env"])
+    write_csv_atomic(out / "table.csv", rows)
+    write_json_atomic(
+        out / "summary.json",
+        {
+            **metas[0],
+            "seeds": sorted({r["seed"] for r in rows}),
+            "summary": summary,
+            "combined_from": [str(f) for f in folders],
+        },
+    )
+    print(format_summary(summary, horizon))
     return 0
 
 
