@@ -23,7 +23,8 @@ Episode end
 Arguments
     ``net_file`` (required), ``route_file`` or ``demand``, and every other field of
     :class:`forl_ma.envs.tsc.config.TrafficConfig` as a keyword (GLOSA vehicles are attached
-    from outside: ``build_env(EnvSpec(..., glosa={...}))``). ``yellow_time`` defaults to the network's own yellow duration here.
+    from outside: ``build_env(EnvSpec(..., glosa={...}))``). ``yellow_time`` defaults to the
+    network's own yellow duration here.
 Version history
     v0: initial release.
 
