@@ -1,7 +1,7 @@
 """Learning check on a third-party cooperative PettingZoo env: FoRL (RC+LC) against PPO over seeds.
 
-The env is not one of ours: by default PettingZoo SISL's ``pursuit_v6`` at a size PPO learns on
-2 cores (2 pursuers, 2 random evaders, 8×8 grid, a catch needs 1 pursuer, 100-step episodes,
+The env is not one of ours: by default PettingZoo SISL's ``pursuit_v6`` at a size where PPO's
+training return improves on 2 cores (2 pursuers, 2 random evaders, 8×8 grid, a catch needs 1 pursuer, 100-step episodes,
 5×5 view), loaded by import path exactly as a user's env would be. (mpe2's ``simple_spread_v4``
 did not learn at 300k agent-steps here: PPO −26 → −20 per agent-episode against a uniform random
 policy's −19.4; pursuit at its default size did not learn at 28k steps either.)
@@ -65,7 +65,8 @@ class ImportedEnv:
         return FoRLWrapper(env, **self.forl) if self.forl else env
 
 
-#: the pursuit size PPO learns on within 200k agent-steps on 2 cores
+#: a pursuit size at which PPO's training return improves within 200k agent-steps on 2 cores (measured:
+#: −9.9 → −6.4 … −8.1; the deterministic policy beat the random one's −9.56 on 1 of 3 seeds)
 PURSUIT_SMALL = {
     "n_pursuers": 2,
     "n_evaders": 2,
