@@ -54,6 +54,8 @@ import subprocess
 import sys
 import time
 
+from forl_ma.envs.tsc.sumo_command import base_sumo_args
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_SRL_DIR = os.path.expanduser("~/.cache/forl_ma/sumo_rl")
 KINDS = (
@@ -92,25 +94,7 @@ def nets(srl_dir: str) -> tuple[str, str]:
 # ----------------------------------------------------------------------------- workers
 def start_bare(libsumo, net: str, rou: str) -> None:
     """The bare simulations' SUMO: the env's options (seed 0, no logs, no teleports)."""
-    libsumo.start(
-        [
-            "sumo",
-            "-n",
-            net,
-            "-r",
-            rou,
-            "--seed",
-            "0",
-            "--no-step-log",
-            "true",
-            "--no-warnings",
-            "true",
-            "--duration-log.disable",
-            "true",
-            "--time-to-teleport",
-            "-1",
-        ]
-    )
+    libsumo.start(["sumo", *base_sumo_args(net, rou, seed=0, time_to_teleport=-1)])
 
 
 def run_bare(net: str, rou: str, seconds: int, random_control: bool) -> float:

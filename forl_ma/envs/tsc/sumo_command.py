@@ -6,7 +6,19 @@ from forl_ma.envs.tsc.config import TrafficConfig
 from forl_ma.envs.tsc.scenario_files import ScenarioFiles
 from forl_ma.envs.tsc.trips import SUMO_ARGS as TRIP_RECORDER_ARGS
 
-__all__ = ["sumo_command"]
+__all__ = ["base_sumo_args", "sumo_command"]
+
+
+def base_sumo_args(
+    net_file: str, route_file: str, seed: int, time_to_teleport: float, begin_seconds: int = 0
+) -> list[str]:
+    """The core SUMO options every simulation of the env starts with (also the benchmarks' bare
+    replays): network, routes, ``--seed``, quiet logs, ``--time-to-teleport`` [s], ``--begin`` [s]."""
+    return [
+        "-n", net_file, "-r", route_file, "--seed", str(seed),
+        "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
+        "--time-to-teleport", str(time_to_teleport), "--begin", str(begin_seconds),
+    ]  # fmt: skip
 
 
 def sumo_command(config: TrafficConfig, files: ScenarioFiles, seed: int) -> list[str]:
@@ -25,24 +37,7 @@ def sumo_command(config: TrafficConfig, files: ScenarioFiles, seed: int) -> list
         the user's ``sumo_args``.
     """
     user = list(config.sumo_args)
-    args = [
-        "-n",
-        config.net_file,
-        "-r",
-        files.route_file,
-        "--seed",
-        str(seed),
-        "--no-step-log",
-        "true",
-        "--no-warnings",
-        "true",
-        "--duration-log.disable",
-        "true",
-        "--time-to-teleport",
-        str(config.time_to_teleport),
-        "--begin",
-        str(config.begin_seconds),
-    ]
+    args = base_sumo_args(config.net_file, files.route_file, seed, config.time_to_teleport, config.begin_seconds)
     if config.emissions_device:  # per-vehicle CO2 is only in the tripinfo file
         args += [
             "--tripinfo-output",
