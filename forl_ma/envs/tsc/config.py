@@ -76,7 +76,8 @@ class TrafficConfig:
         delta_t: decision period [s], integer ≥ 1.
         yellow_time: yellow shown at a phase change [s], integer ≥ 0; None takes the network's
             own yellow duration.
-        all_red_time: all-red after the yellow [s], integer ≥ 0.
+        all_red_time: all-red after the yellow [s], integer ≥ 0; None takes the network's own
+            all-red (clearance) duration (0 when its program has no all-red phase).
         min_green: shortest green before another phase may be chosen [s], integer ≥ 0.
         obs_distance_m: range of the default observation's cell occupancy upstream of the
             stop line [m], > 0.
@@ -100,6 +101,8 @@ class TrafficConfig:
         emissions_device: also run SUMO's emissions device (per-vehicle CO2; about 2x slower);
             needs ``vehicle_records``.
         time_to_teleport: SUMO ``--time-to-teleport`` [s] (-1 disables teleports).
+        sumo_warnings: print SUMO's warnings (teleports, emergency braking, vehicles that
+            could not be inserted ...) to stderr; False (default) passes ``--no-warnings``.
         tls_ids: control only these lights (None: every light with a green phase).
         additional_files: extra SUMO ``-a`` files (absolute paths).
         sumo_args: raw extra SUMO options, appended last.
@@ -114,7 +117,7 @@ class TrafficConfig:
     warmup_seconds: int = 0
     delta_t: int = 3
     yellow_time: int | None = 3
-    all_red_time: int = 0
+    all_red_time: int | None = 0
     min_green: int = 0
     obs_distance_m: float = 100.0
     cell_length_m: float = 10.0
@@ -129,6 +132,7 @@ class TrafficConfig:
     vehicle_records: bool = True
     emissions_device: bool = False
     time_to_teleport: float = 300
+    sumo_warnings: bool = False
     tls_ids: tuple[str, ...] | None = None
     additional_files: tuple[str, ...] = ()
     sumo_args: tuple[str, ...] = ()
@@ -171,6 +175,7 @@ class TrafficConfig:
             self._set(name, int(getattr(self, name)))
         self._set("vehicle_records", bool(self.vehicle_records))
         self._set("emissions_device", bool(self.emissions_device))
+        self._set("sumo_warnings", bool(self.sumo_warnings))
         if self.tls_ids is not None:
             self._set("tls_ids", tuple(self.tls_ids))
         self._set("additional_files", tuple(os.path.abspath(os.fspath(f)) for f in _seq(self.additional_files)))

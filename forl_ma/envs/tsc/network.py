@@ -67,7 +67,10 @@ def build_signals(
         links = [Link(int(idx), ln_in.getID(), ln_out.getID()) for ln_in, ln_out, idx in tls.getConnections()]
         lengths = {ln_in.getID(): float(ln_in.getLength()) for ln_in, _, _ in tls.getConnections()}
         try:
-            signals[tid] = TrafficSignal(tid, phases, links, lengths, program_id=pid, **signal_kwargs)
+            offset = float(programs[pid].getOffset() or 0)
+            signals[tid] = TrafficSignal(
+                tid, phases, links, lengths, program_id=pid, program_offset=offset, **signal_kwargs
+            )
         except ValueError as exc:
             if "no green phase" in str(exc) and tls_ids is None:
                 continue

@@ -28,7 +28,9 @@ after every simulated second (the GLOSA hook). Episodes only truncate (at
 - at truncation also ``episode_metrics`` (network-wide, from SUMO's tripinfo device, read as
   vehicles arrive by :class:`~forl_ma.envs.tsc.trips.TripRecorder`, see
   :func:`forl_ma.envs.tsc.metrics.summarize`): ``mean_waiting_time_s``, ``total_co2_kg``,
-  ``stops_per_vehicle``, ``throughput``, ``teleports``, ... The per-vehicle records of the
+  ``stops_per_vehicle``, ``throughput``, ``teleports``, ``insertion_backlog`` (vehicles due but
+  never inserted, :mod:`~forl_ma.envs.tsc.insertion`; also in ``metrics`` while running), ...
+  An episode that inserts no vehicle warns (``EmptyEpisodeWarning``). The per-vehicle records of the
   last episode stay available as :attr:`TSCParallelEnv.vehicle_records`.
 """
 
@@ -45,6 +47,7 @@ from pettingzoo import ParallelEnv
 from forl_ma.envs.tsc.actions import validate_actions
 from forl_ma.envs.tsc.components import resolve_observation, resolve_reward
 from forl_ma.envs.tsc.config import SUMO_PROGRAMS, TrafficConfig
+from forl_ma.envs.tsc.insertion import InsertionBacklog, warn_if_no_vehicles
 from forl_ma.envs.tsc.measurements import LaneSampler, SignalMeasurement
 from forl_ma.envs.tsc.metrics import VehicleRecord, counter_episode_metrics, parse_tripinfo, running_metrics, summarize
 from forl_ma.envs.tsc.network import build_signals, read_net
@@ -135,6 +138,7 @@ class TSCParallelEnv(ParallelEnv):
         self._sampler = LaneSampler(self.signals.values(), co2=cfg.co2)
         #: reads the trip records while SUMO runs (not with the emissions device: file instead)
         self._trips = TripRecorder() if cfg.vehicle_records and not cfg.emissions_device else None
+        self._backlog = InsertionBacklog()  # vehicles due but not yet inserted (forl_ma.envs.tsc.insertion)
         self._renderer: TopDownRenderer | None = None
         self.sim: Simulation | None = None
         self._step_listeners: list[StepListener] = []
@@ -250,6 +254,7 @@ class TSCParallelEnv(ParallelEnv):
             pid = ACTUATED_PROGRAM_ID if prog == "actuated" else sig.program_id
             sig.bind(conn, now, external=prog, program_id=pid)
         self._sampler.bind(conn, self.sim.fast)
+        self._backlog.reset()
         if self._trips is not None:
             self._trips.bind(self.sim.fast)
 
@@ -316,6 +321,7 @@ class TSCParallelEnv(ParallelEnv):
 
     def _measure(self) -> dict[str, SignalMeasurement]:
         meas = self._sampler.measure()
+        self._backlog.sample(self.sim.conn)
         for tid in self.sumo_programs:
             self.signals[tid].sync_external(self.sim.time)
         return meas
@@ -344,7 +350,7 @@ class TSCParallelEnv(ParallelEnv):
             "incoming_halting": m.halting,
             "incoming_vehicles": m.vehicles,
             "outgoing_vehicles": m.outgoing_vehicles,
-            "metrics": running_metrics(self._sampler.counters),
+            "metrics": {**running_metrics(self._sampler.counters), **self._backlog.running()},
         }
         if self._masking:
             info["action_mask"] = sig.action_mask(m.now)
@@ -368,6 +374,10 @@ class TSCParallelEnv(ParallelEnv):
             self.episode_metrics = counter_episode_metrics(c)
         if not cfg.emissions_device:  # records carry no CO2: use the lane totals
             self.episode_metrics["total_co2_kg"] = c.network_co2_mg / 1e6 if cfg.co2 == "all" else float("nan")
+        self.episode_metrics.update(self._backlog.episode())
+        warn_if_no_vehicles(
+            self.episode_metrics, route_file=self.route_file, begin_seconds=cfg.begin_seconds, end_time=self._end_time
+        )
         if self.glosa is not None:  # GLOSA wiring: split by equipped / unequipped vehicles
             self.episode_metrics.update(self.glosa.episode_metrics(self.vehicle_records))
         for info in infos.values():

@@ -17,6 +17,7 @@ char   SUMO meaning                                green?     passable?
 ``O``  off, no signal (vehicles have priority)     no         yes
 ``o``  off, blinking (vehicles yield)              no         yes
 ``y``  yellow (amber)                              no         no
+``Y``  yellow (amber) of a priority link           no         no
 ``u``  red-yellow (about to turn green)            no         no
 ``r``  red                                         no         no
 ``s``  green right-turn arrow: stop, then go       no         no
@@ -58,6 +59,7 @@ __all__ = [
     "check_state",
     "is_green_phase",
     "passable_flags",
+    "program_all_red",
     "replay_segments",
     "replay_states",
     "states_per_second",
@@ -72,7 +74,7 @@ OFF_CHARS = frozenset("Oo")
 #: A vehicle may cross without stopping: green or off.
 PASSABLE_CHARS = GREEN_CHARS | OFF_CHARS
 #: A vehicle must stop (or is about to have to): red, yellow, red-yellow, stop-then-go arrow.
-STOP_CHARS = frozenset("rysu")
+STOP_CHARS = frozenset("ryYsu")
 #: Every character a state string may hold.
 SIGNAL_CHARS = PASSABLE_CHARS | STOP_CHARS
 
@@ -92,7 +94,7 @@ def check_state(state: str) -> str:
     if bad:
         raise ValueError(
             f"signal state {state!r} has unknown characters {sorted(bad)}; "
-            "allowed: G g (green), O o (off), r y u s (stop)"
+            "allowed: G g (green), O o (off), r y Y u s (stop)"
         )
     return state
 
@@ -107,6 +109,34 @@ def passable_flags(state: str) -> tuple[int, ...]:
 def is_green_phase(state: str) -> bool:
     """A green phase shows at least one green link (``G``/``g``) and no yellow."""
     return any(c in GREEN_CHARS for c in state) and "y" not in state.lower()
+
+
+def program_all_red(phases: Sequence[tuple[str, float]]) -> float:
+    """The longest all-red (clearance) time [s] of a network program; 0.0 if it has none.
+
+    A clearance is a run of consecutive phases that are neither green nor yellow (``r``, and
+    ``u`` red-yellow before a green), directly after a yellow phase and directly before a green
+    phase (the program read cyclically); its time is the run's total duration. Red phases that
+    do not lead from a yellow to a green (a ramp meter's long red) are no clearance.
+
+    Args:
+        phases: the program's ``(state, duration [s])`` in order.
+    """
+    n = len(phases)
+    longest = 0.0
+    for i in range(n):
+        if "y" not in phases[i][0].lower():
+            continue
+        total, k = 0.0, (i + 1) % n
+        for _ in range(n - 1):
+            state, duration = phases[k]
+            if is_green_phase(state) or "y" in state.lower():
+                break
+            total += float(duration)
+            k = (k + 1) % n
+        if total > 0 and is_green_phase(phases[k][0]):
+            longest = max(longest, total)
+    return longest
 
 
 def _check_pair(current: str, target: str) -> None:

@@ -10,13 +10,21 @@ __all__ = ["base_sumo_args", "sumo_command"]
 
 
 def base_sumo_args(
-    net_file: str, route_file: str, seed: int, time_to_teleport: float, begin_seconds: int = 0
+    net_file: str,
+    route_file: str,
+    seed: int,
+    time_to_teleport: float,
+    begin_seconds: int = 0,
+    *,
+    warnings: bool = False,
 ) -> list[str]:
     """The core SUMO options every simulation of the env starts with (also the benchmarks' bare
-    replays): network, routes, ``--seed``, quiet logs, ``--time-to-teleport`` [s], ``--begin`` [s]."""
+    replays): network, routes, ``--seed``, quiet logs (SUMO's warnings too unless ``warnings``),
+    ``--time-to-teleport`` [s], ``--begin`` [s]."""
+    quiet = [] if warnings else ["--no-warnings", "true"]
     return [
         "-n", net_file, "-r", route_file, "--seed", str(seed),
-        "--no-step-log", "true", "--no-warnings", "true", "--duration-log.disable", "true",
+        "--no-step-log", "true", *quiet, "--duration-log.disable", "true",
         "--time-to-teleport", str(time_to_teleport), "--begin", str(begin_seconds),
     ]  # fmt: skip
 
@@ -31,13 +39,21 @@ def sumo_command(config: TrafficConfig, files: ScenarioFiles, seed: int) -> list
 
     Returns:
         The argument list for :class:`~forl_ma.envs.tsc.simulation.Simulation`: network,
-        routes, seed, quiet logs, teleport time, begin; the trip-record device options (those
+        routes, seed, quiet logs (SUMO's warnings shown only with ``sumo_warnings``), teleport
+        time, begin; the trip-record device options (those
         the user also set in ``sumo_args`` are left to the user's: SUMO rejects repeats) or,
         with the emissions device, the tripinfo file; ``-a`` files; GUI start options; then
         the user's ``sumo_args``.
     """
     user = list(config.sumo_args)
-    args = base_sumo_args(config.net_file, files.route_file, seed, config.time_to_teleport, config.begin_seconds)
+    args = base_sumo_args(
+        config.net_file,
+        files.route_file,
+        seed,
+        config.time_to_teleport,
+        config.begin_seconds,
+        warnings=config.sumo_warnings,
+    )
     if config.emissions_device:  # per-vehicle CO2 is only in the tripinfo file
         args += [
             "--tripinfo-output",

@@ -27,7 +27,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from forl_ma.envs.tsc.signal_rules import GREEN_CHARS, PhaseClock, is_green_phase, transition_states
+from forl_ma.envs.tsc.signal_rules import (
+    GREEN_CHARS,
+    PhaseClock,
+    is_green_phase,
+    program_all_red,
+    transition_states,
+)
 
 
 @dataclass(frozen=True)
@@ -57,8 +63,12 @@ class TrafficSignal:
         program: The network's own program (``ProgramPhase`` list) — the fixed-time plan.
         links: Controlled links ordered by signal index.
         lane_lengths: Length [m] of every incoming lane.
-        delta_t, yellow_time, all_red_time, min_green: Decision period and transition timings [s] (integers).
+        delta_t, yellow_time, all_red_time, min_green: Decision period and transition timings [s]
+            (integers); ``yellow_time=None`` takes the program's longest yellow (3 s if it has
+            none), ``all_red_time=None`` its longest all-red (:func:`program_all_red`; 0 if none).
         program_id: The network's program id (for switching back to it).
+        program_offset: The program's ``offset`` [s]: SUMO shifts the cycle by it, the program
+            being at cycle position ``(t - offset) mod cycle`` at time ``t``.
     """
 
     def __init__(
@@ -70,12 +80,14 @@ class TrafficSignal:
         *,
         delta_t: int = 3,
         yellow_time: int | None = 3,
-        all_red_time: int = 0,
+        all_red_time: int | None = 0,
         min_green: int = 0,
         program_id: str = "0",
+        program_offset: float = 0.0,
     ) -> None:
         self.id = tls_id
         self.program_id = program_id
+        self.program_offset = float(program_offset)
         self.fixed_program: tuple[ProgramPhase, ...] = tuple(program)
         if not self.fixed_program:
             raise ValueError(f"traffic light {tls_id!r} has an empty program")
@@ -94,6 +106,8 @@ class TrafficSignal:
         if yellow_time is None:  # take the network's own yellow duration
             ys = [p.duration for p in self.fixed_program if "y" in p.state.lower()]
             yellow_time = int(round(max(ys))) if ys else 3
+        if all_red_time is None:  # take the network's own all-red (clearance) duration
+            all_red_time = int(round(program_all_red([(p.state, p.duration) for p in self.fixed_program])))
         for name, v in (
             ("delta_t", delta_t),
             ("yellow_time", yellow_time),
@@ -168,9 +182,11 @@ class TrafficSignal:
         )
 
     def fixed_time_green(self, sim_time: float) -> int:
-        """Green index the network's own program shows (or switches to next) at ``sim_time`` [s]."""
+        """Green index the network's own program shows (or switches to next) during the second
+        starting at ``sim_time`` [s], its ``offset`` honoured as SUMO does (cycle position
+        ``(sim_time - offset) mod cycle``, whatever the simulation's begin time)."""
         cycle = sum(p.duration for p in self.fixed_program)
-        t = sim_time % cycle if cycle > 0 else 0.0
+        t = (sim_time - self.program_offset) % cycle if cycle > 0 else 0.0
         for i, p in enumerate(self.fixed_program):
             if t < p.duration:
                 return self.program_green_index[i]
