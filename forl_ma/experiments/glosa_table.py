@@ -10,8 +10,10 @@ up to the first with policy probability < τ), ``fixed``, ``fixed_glosa``, ``fix
 (SUMO's ``device.glosa`` reading the static plan), ``plan{L}_glosa`` (L = 1, 2, 5, 10).
 
 Per-episode metrics (:func:`evaluate_row`): mean waiting time per vehicle [s], total CO2 [kg],
-stops per vehicle, mean travel time / time loss [s], IF(L) (share of decisions whose L
-announced actions were all executed), and with GLOSA the equipped / unequipped split.
+stops per vehicle, mean travel time / time loss [s], vehicles inserted, throughput, the
+insertion backlog (vehicles due but never inserted by the episode's end), IF(L) (share of
+decisions whose L announced actions were all executed), and with GLOSA the equipped /
+unequipped split.
 """
 
 from __future__ import annotations
@@ -183,6 +185,7 @@ def evaluate_row(
                 "mean_time_loss_s": m["mean_time_loss_s"],
                 "vehicles": m["vehicles"],
                 "throughput": m["throughput"],
+                "insertion_backlog": m["insertion_backlog"],  # due during the episode, never inserted
                 "IF_L": forecast_stats.rates().get(L, float("nan")),
                 "L": L if base not in (None, "ppo") else None,
                 "wall_s": round(time.time() - t0, 2),

@@ -16,7 +16,13 @@ All controllers respect ``info["action_mask"]`` (during a transition they keep t
 - :class:`FixedTimeController`: the network's own static program, expressed as a phase
   choice every decision: the green the program shows at ``info["sim_time"]`` (during the
   program's yellow/all-red, the green it leads to, so the env's yellow coincides with the
-  program's). Green durations are realised to the decision grid (± ``delta_t``).
+  program's). Green durations are realised to the decision grid (± ``delta_t``). The cycle is
+  SUMO's: position ``(t - offset) mod cycle`` at time ``t`` (the program's ``offset``, whatever
+  the begin time). With ``delta_t=1`` and the network's yellow and all-red durations
+  (``tsc_v0``'s defaults) the light shows SUMO's own program second by second wherever the
+  program's transitions are the env's rule (yellow for the links losing green, then all-red),
+  after the first change: every light starts an episode on its first green, wherever the
+  program is then.
 - :class:`ActuatedController`: SUMO's actuated logic runs the light. Build the env with
   ``sumo_programs={agent: "actuated"}`` (``ActuatedController.env_kwargs(agent)``); SUMO then
   switches the light itself and the env does not apply actions for it. ``act`` returns
