@@ -5,8 +5,8 @@ Agents
     subset), in id order.
 Action space
     ``Discrete(n_green)`` per light: the index of the green phase wanted next, the greens
-    taken from the network's own program. A change shows yellow (default: the network's own
-    yellow duration) and ``all_red_time`` s of all-red; ``infos[agent]["action_mask"]`` is
+    taken from the network's own program. A change shows yellow, then all-red (default: the
+    network's own yellow and all-red durations); ``infos[agent]["action_mask"]`` is
     present when ``min_green > 0`` or a transition outlasts ``delta_t``, and a forbidden
     action rejects the whole step (nothing applied).
 Observation space
