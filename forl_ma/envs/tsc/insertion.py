@@ -88,6 +88,6 @@ def warn_if_no_vehicles(metrics: Mapping[str, float], *, route_file: str, begin_
         f"the episode from {begin_seconds} s to {end_time:g} s inserted no vehicle, so its metrics "
         f"(0.0 s waiting) describe no traffic; {why}. Routes: {route_file}",
         EmptyEpisodeWarning,
-        stacklevel=3,
+        stacklevel=4,  # the caller of env.step
     )
     return True
