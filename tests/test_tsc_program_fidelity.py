@@ -1,4 +1,4 @@
-"""The network's own program as SUMO runs it: offsets, all-red phases, SUMO's yellow ``Y``.
+"""The network's own program as SUMO runs it: offsets and all-red phases.
 
 The fixed-time controller is checked against SUMO running the same program itself (libsumo),
 second by second, on the shipped intersection with a program that has an offset and all-red
@@ -12,7 +12,7 @@ import pytest
 from forl_ma.envs import intersection_v0, tsc_v0
 from forl_ma.envs.tsc.controllers import FixedTimeController
 from forl_ma.envs.tsc.shipped import shipped_files
-from forl_ma.envs.tsc.signal_rules import check_state, program_all_red
+from forl_ma.envs.tsc.signal_rules import program_all_red
 from forl_ma.envs.tsc.simulation import Simulation
 from forl_ma.envs.tsc.sumo_command import base_sumo_args
 from forl_ma.envs.tsc.traffic_signal import Link, ProgramPhase, TrafficSignal
@@ -131,9 +131,3 @@ def test_all_red_none_takes_the_networks_and_an_explicit_value_wins(tmp_path):
         assert env.signals["A0"].all_red_time == 0
     finally:
         env.close()
-
-
-def test_sumo_major_yellow_is_a_known_state_character():
-    assert check_state("YYYYrrrrYYYYrrrr") == "YYYYrrrrYYYYrrrr"
-    with pytest.raises(ValueError, match="unknown characters"):
-        check_state("GGxr")

@@ -17,7 +17,6 @@ char   SUMO meaning                                green?     passable?
 ``O``  off, no signal (vehicles have priority)     no         yes
 ``o``  off, blinking (vehicles yield)              no         yes
 ``y``  yellow (amber)                              no         no
-``Y``  yellow (amber) of a priority link           no         no
 ``u``  red-yellow (about to turn green)            no         no
 ``r``  red                                         no         no
 ``s``  green right-turn arrow: stop, then go       no         no
@@ -74,7 +73,7 @@ OFF_CHARS = frozenset("Oo")
 #: A vehicle may cross without stopping: green or off.
 PASSABLE_CHARS = GREEN_CHARS | OFF_CHARS
 #: A vehicle must stop (or is about to have to): red, yellow, red-yellow, stop-then-go arrow.
-STOP_CHARS = frozenset("ryYsu")
+STOP_CHARS = frozenset("rysu")
 #: Every character a state string may hold.
 SIGNAL_CHARS = PASSABLE_CHARS | STOP_CHARS
 
@@ -94,7 +93,7 @@ def check_state(state: str) -> str:
     if bad:
         raise ValueError(
             f"signal state {state!r} has unknown characters {sorted(bad)}; "
-            "allowed: G g (green), O o (off), r y Y u s (stop)"
+            "allowed: G g (green), O o (off), r y u s (stop)"
         )
     return state
 
