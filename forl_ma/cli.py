@@ -24,6 +24,7 @@ from pathlib import Path
 import gymnasium
 
 from forl_ma.agents.vec_env import WorkerError
+from forl_ma.baselines.spec import TERLSpec
 from forl_ma.envs.registry import registered_envs
 from forl_ma.envs.spec import EnvSpec, SharingSpec
 from forl_ma.experiments.demo import run_demo
@@ -61,10 +62,11 @@ def _add_train(sub, common) -> None:
         "import path (package.module with parallel_env(), or package.module:factory).",
     )
     add_fields(p, RunConfig, only=("method", "timesteps"), choices={"method": METHODS})
-    add_fields(p, EnvSpec, skip=("forecast",))
+    add_fields(p, EnvSpec, skip=("forecast", "chunk"))  # chunking's L is -L
     add_fields(p, ForecastSpec)
     add_fields(p, LossConditioningSpec, choices={"entropy_heads": ENTROPY_HEADS})
     add_fields(p, AlgoSpec, choices={"algo": ALGOS})
+    add_fields(p, TERLSpec)
     p.add_argument(
         "--out", default=None, help="run folder to create (or an unfinished run of the same config, which is continued)"
     )
@@ -128,6 +130,9 @@ def train_config(a: argparse.Namespace) -> RunConfig:
     run = given_fields(a, RunConfig)
     method = run.pop("method", RunConfig.method)
     forecast, loss = given_fields(a, ForecastSpec), given_fields(a, LossConditioningSpec)
+    terl = given_fields(a, TERLSpec)
+    if terl:
+        run["terl"] = terl
     return RunConfig.for_method(
         method,
         EnvSpec(kwargs=kwargs, **env),

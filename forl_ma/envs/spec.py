@@ -6,6 +6,7 @@ Composition, innermost first (each layer only when its option is set)::
       → GLOSA (vehicles reading the lights' announcements; a traffic env only)
       → forecast sharing (agents observe their neighbours' delivered forecasts)
       → FoRL wrapper (chosen agents announce their next L actions, eq. 4–8)
+        or open-loop chunking (every agent commits to L actions; the ``chunking`` baseline)
 
 One message channel joins the layers: GLOSA's recording channel when GLOSA is on, else a plain
 :class:`~forl_ma.channels.Channel` when forecast sharing is on, else none. It is created here
@@ -24,6 +25,7 @@ from typing import Any
 
 from pettingzoo import ParallelEnv
 
+from forl_ma.baselines.chunking import OpenLoopChunkWrapper
 from forl_ma.channels import Channel
 from forl_ma.coupling.forecast_sharing import ForecastSharingWrapper
 from forl_ma.envs.registry import env_factory, env_label, make_parallel_env, register_env
@@ -81,6 +83,8 @@ class EnvSpec:
         forecast: the FoRL wrapper's settings (:class:`~forl_ma.forl.ForecastSpec`) or None
             for the raw env (no announcements: plain PPO).
         agents: the agents that announce forecasts; None: all of them.
+        chunk: open-loop chunk length L ≥ 1 (:class:`~forl_ma.baselines.chunking.OpenLoopChunkWrapper`:
+            every agent commits to L actions per decision) or None; not with ``forecast``.
     """
 
     env: str | Callable[..., Any] = "lunarlander_v0"
@@ -89,6 +93,7 @@ class EnvSpec:
     sharing: SharingSpec | None = None
     forecast: ForecastSpec | None = None
     agents: tuple[str, ...] | None = None
+    chunk: int | None = None
 
     def __post_init__(self) -> None:
         env_factory(self.env)  # an unknown name or a bad import path fails here, naming the env
@@ -113,6 +118,11 @@ class EnvSpec:
             if len(set(agents)) != len(agents):
                 raise ValueError(f"agents lists an agent twice: {list(agents)}")
             object.__setattr__(self, "agents", agents)
+        if self.chunk is not None:
+            if isinstance(self.chunk, bool) or not isinstance(self.chunk, int) or self.chunk < 1:
+                raise ValueError(f"chunk must be an integer ≥ 1 or None, got {self.chunk!r}")
+            if self.forecast is not None:
+                raise ValueError("chunk (open-loop chunking) and forecast (FoRL) exclude each other")
 
     @property
     def label(self) -> str:
@@ -134,6 +144,8 @@ class EnvSpec:
             out["agents"] = list(self.agents)
         if self.sharing is not None and self.sharing.neighbours is not None:
             out["sharing"]["neighbours"] = {a: list(s) for a, s in self.sharing.neighbours.items()}
+        if self.chunk is None:  # only when set: specs without chunking read as before
+            del out["chunk"]
         return out
 
 
@@ -171,6 +183,8 @@ def build_env(spec: EnvSpec) -> ParallelEnv:
             )
         elif spec.agents is not None:
             raise ValueError("agents chooses FoRL agents; it needs a forecast spec")
+        if spec.chunk is not None:
+            env = OpenLoopChunkWrapper(env, spec.chunk)
         return env
     except Exception:
         raw.close()

@@ -11,6 +11,10 @@ written as the run folder's ``config.json`` (:meth:`RunConfig.to_dict`, read bac
 
 Methods (paper section 4): ``ppo`` (SB3's PPO/A2C on the raw env: no forecast spec, no loss
 spec), ``rc`` (κ > 0 through the FoRL wrapper, λ = 0), ``lc`` (κ = 0, λ > 0), ``rc+lc`` (both).
+Baselines (:mod:`forl_ma.baselines`): ``fao`` (FoRL with ``feedback=False``, Table 3),
+``exforl`` (FoRL's wrapper with forecasts from a separate network, λ > 0 trains it, κ is its
+α), ``terl`` (PPO with TERL's reward, :attr:`RunConfig.terl` holds α) and ``chunking``
+(open-loop chunks of L actions: ``env.chunk = L``, no forecast or loss spec).
 A config whose specs contradict its method is an error, never silently changed: a κ given with
 ``lc`` (or a λ with ``rc``) would otherwise train something other than what the command line
 says, and a figure made from it would be wrong. :meth:`RunConfig.for_method` fills unset specs
@@ -35,12 +39,14 @@ from typing import Any
 
 from stable_baselines3 import A2C, PPO
 
+from forl_ma.baselines.spec import TERLSpec
 from forl_ma.envs.spec import EnvSpec
 from forl_ma.forl.spec import ForecastSpec, LossConditioningSpec
 from forl_ma.utils.validation import require_finite
 
 __all__ = [
     "METHODS",
+    "FORL_METHODS",
     "ALGOS",
     "ENV_DEFAULTS",
     "AlgoSpec",
@@ -51,7 +57,9 @@ __all__ = [
     "FINETUNE_OVERRIDES",
 ]
 
-METHODS = ("ppo", "rc", "lc", "rc+lc")
+METHODS = ("ppo", "rc", "lc", "rc+lc", "fao", "exforl", "terl", "chunking")
+#: methods that train through the FoRL wrapper with FoRLPPO / FoRLA2C
+FORL_METHODS = ("rc", "lc", "rc+lc", "fao", "exforl")
 ALGOS = ("ppo", "a2c")
 #: the format version written into ``config.json`` (files without one are the flat format
 #: of forl-ma ≤ 0.1 and are converted on reading)
@@ -160,12 +168,14 @@ class RunConfig:
     Attributes:
         env: the env and its wrappers (:class:`~forl_ma.envs.spec.EnvSpec`); its ``forecast``
             is the FoRL forecast spec (None for method ppo).
-        method: ``ppo``, ``rc``, ``lc`` or ``rc+lc`` (must agree with the specs).
+        method: one of :data:`METHODS` (must agree with the specs).
         loss: the forecast loss (:class:`~forl_ma.forl.spec.LossConditioningSpec`); None for
             method ppo.
         algo: the learner (:class:`AlgoSpec`).
         timesteps: env steps to train, > 0.
         init_from: run folder this run fine-tunes (None: trained from scratch).
+        terl: TERL's α and predictor (:class:`~forl_ma.baselines.spec.TERLSpec`); method
+            ``terl`` only.
     """
 
     env: EnvSpec = field(default_factory=lambda: EnvSpec(forecast=ForecastSpec()))
@@ -174,6 +184,7 @@ class RunConfig:
     algo: AlgoSpec = field(default_factory=AlgoSpec)
     timesteps: int = 1_000_000
     init_from: str | None = None
+    terl: TERLSpec | None = None
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -184,11 +195,13 @@ class RunConfig:
         if self.loss is not None and not isinstance(self.loss, LossConditioningSpec):
             raise ConfigError(f"loss must be a LossConditioningSpec or None, got {type(self.loss).__name__}")
         forecast, loss = self.env.forecast, self.loss
-        if self.method == "ppo":
+        self._check_baseline()
+        if self.method in ("ppo", "terl", "chunking"):
             if forecast is not None or loss is not None:
                 raise ConfigError(
-                    "method 'ppo' trains the raw env: it takes no forecast options (horizon, kappa, "
-                    "beta, feedback) and no loss options (lam, entropy_heads); use a FoRL method"
+                    f"method {self.method!r} trains without the FoRL wrapper: it takes no forecast options "
+                    "(kappa, beta, feedback; chunking's L is env.chunk) and no loss options (lam, "
+                    "entropy_heads); use a FoRL method"
                 )
         else:
             if forecast is None or loss is None:
@@ -201,10 +214,35 @@ class RunConfig:
                 raise ConfigError(
                     f"method 'rc' trains with λ = 0, got lam={loss.lam}; use method 'rc+lc' for both terms"
                 )
+            if self.method == "fao" and forecast.feedback:
+                raise ConfigError("method 'fao' is FoRL without forecast feedback: it needs feedback=False")
+            if self.method == "exforl" and (not forecast.feedback or loss.lam <= 0 or forecast.horizon < 2):
+                raise ConfigError(
+                    "method 'exforl' feeds its forecaster's predictions back (feedback=True), trains the "
+                    f"forecaster with λ > 0 and needs L ≥ 2; got feedback={forecast.feedback}, "
+                    f"lam={loss.lam}, horizon={forecast.horizon}"
+                )
         if not _is_int(self.timesteps) or self.timesteps <= 0:
             raise ConfigError(f"timesteps must be an integer > 0, got {self.timesteps!r}")
         if self.init_from is not None and not isinstance(self.init_from, str):
             raise ConfigError(f"init_from must be a path or null, got {self.init_from!r}")
+
+    def _check_baseline(self) -> None:
+        """The baseline parts (``terl``, ``env.chunk``) agree with the method."""
+        if self.terl is not None and not isinstance(self.terl, TERLSpec):
+            raise ConfigError(f"terl must be a TERLSpec or None, got {type(self.terl).__name__}")
+        if (self.method == "terl") != (self.terl is not None):
+            raise ConfigError(
+                "method 'terl' needs a TERL spec (terl=TERLSpec(alpha=...))"
+                if self.method == "terl"
+                else f"TERL options (alpha, predictor_*) are for method 'terl', not {self.method!r}"
+            )
+        if (self.method == "chunking") != (self.env.chunk is not None):
+            raise ConfigError(
+                "method 'chunking' needs env.chunk = L (the chunk length)"
+                if self.method == "chunking"
+                else f"env.chunk (open-loop chunks) is for method 'chunking', not {self.method!r}"
+            )
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -226,7 +264,12 @@ class RunConfig:
                 defaults, except κ = 0 for ``lc``); must be None for ``ppo``.
             loss: a LossConditioningSpec or a dict of its fields (missing: the defaults, except
                 λ = 0 for ``rc``); must be None for ``ppo``.
-            fields: the other :class:`RunConfig` fields (``algo``, ``timesteps``, ``init_from``).
+            fields: the other :class:`RunConfig` fields (``algo``, ``timesteps``, ``init_from``,
+                ``terl``: a TERLSpec or a dict of its fields, filled with the defaults for ``terl``).
+
+        Baselines: ``fao`` takes FoRL's fields with feedback off; ``exforl`` FoRL's fields (κ
+        is its α); ``chunking`` takes only ``horizon`` (the chunk length L, stored as
+        ``env.chunk``); ``terl`` takes no forecast or loss fields.
         Raises:
             ConfigError: a spec that contradicts the method (e.g. a κ for ``lc``).
         """
@@ -234,16 +277,29 @@ class RunConfig:
             raise ConfigError(f"method must be one of {METHODS}, got {method!r}")
         if env.forecast is not None:
             raise ConfigError("give the forecast spec as RunConfig.for_method(..., forecast=...), not in env")
-        if method == "ppo":
+        terl = fields.pop("terl", None)
+        if method == "terl" or terl is not None:
+            terl = terl if isinstance(terl, TERLSpec) else TERLSpec(**_as_fields(terl))
+        if method == "chunking":
+            given = _as_fields(forecast)
+            extra = sorted({*(k for k in given if k != "horizon"), *_as_fields(loss)})
+            if extra:
+                raise ConfigError(f"method 'chunking' takes only the chunk length L (horizon); remove {extra}")
+            env = env.replace(chunk=int(given.get("horizon", ForecastSpec.horizon)))
+            return cls(env=env, method=method, loss=None, terl=terl, **fields)
+        if method in ("ppo", "terl"):
             if forecast or loss:
                 given = sorted({*_as_fields(forecast), *_as_fields(loss)})
-                raise ConfigError(f"method 'ppo' trains the raw env without forecasts; remove {given}")
-            return cls(env=env, method=method, loss=None, **fields)
+                raise ConfigError(f"method {method!r} trains the raw env without forecasts; remove {given}")
+            return cls(env=env, method=method, loss=None, terl=terl, **fields)
         if not isinstance(forecast, ForecastSpec):
-            forecast = ForecastSpec(**{**({"kappa": 0.0} if method == "lc" else {}), **_as_fields(forecast)})
+            defaults: dict[str, Any] = (
+                {"kappa": 0.0} if method == "lc" else {"feedback": False} if method == "fao" else {}
+            )
+            forecast = ForecastSpec(**{**defaults, **_as_fields(forecast)})
         if not isinstance(loss, LossConditioningSpec):
             loss = LossConditioningSpec(**{**({"lam": 0.0} if method == "rc" else {}), **_as_fields(loss)})
-        return cls(env=env.replace(forecast=forecast), method=method, loss=loss, **fields)
+        return cls(env=env.replace(forecast=forecast), method=method, loss=loss, terl=terl, **fields)
 
     # ------------------------------------------------------------------ views
     @property
@@ -254,7 +310,7 @@ class RunConfig:
     @property
     def forl(self) -> bool:
         """True for the FoRL methods (the env is FoRL-wrapped, the learner FoRLPPO/FoRLA2C)."""
-        return self.method != "ppo"
+        return self.method in FORL_METHODS
 
     def resolved(self) -> RunConfig:
         """A copy with the env's :data:`ENV_DEFAULTS` filled in: ``n_envs`` / ``subprocess``
@@ -296,7 +352,7 @@ class RunConfig:
         """JSON-ready dict (what ``config.json`` holds); :func:`spec_from_dict` reads it back."""
         algo = dataclasses.asdict(self.algo)
         algo["net_arch"] = list(self.algo.net_arch)
-        return {
+        out = {
             "version": CONFIG_VERSION,
             "env": self.env.to_dict(),
             "method": self.method,
@@ -305,6 +361,9 @@ class RunConfig:
             "timesteps": self.timesteps,
             "init_from": self.init_from,
         }
+        if self.terl is not None:  # only then: configs of the other methods read as before
+            out["terl"] = {**dataclasses.asdict(self.terl), "predictor_arch": list(self.terl.predictor_arch)}
+        return out
 
     @classmethod
     def from_dict(cls, data: Any, source: str = "config") -> RunConfig:

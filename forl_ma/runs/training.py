@@ -36,6 +36,8 @@ from stable_baselines3.common.callbacks import CallbackList
 
 from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
 from forl_ma.agents.vec_env import ParallelVecEnv
+from forl_ma.baselines.exforl import ExFoRLPolicy
+from forl_ma.baselines.terl import TERLRewardVecEnv
 from forl_ma.envs.spec import build_env
 from forl_ma.runs.callbacks import ForecastMetricsCallback
 from forl_ma.runs.checkpoint import capture, load_checkpoint, load_sb3_zip, read_snapshot, restore
@@ -66,11 +68,13 @@ __all__ = [
 ]
 
 
-def build_vec_env(config: RunConfig) -> ParallelVecEnv:
+def build_vec_env(config: RunConfig) -> ParallelVecEnv | TERLRewardVecEnv:
     """``config.algo.n_envs`` copies of ``build_env(config.env)`` (in worker processes when
-    ``config.algo.subprocess``); ``config`` should be :meth:`~RunConfig.resolved`."""
+    ``config.algo.subprocess``); ``config`` should be :meth:`~RunConfig.resolved`. Method
+    ``terl``: wrapped in TERL's reward shaping (:class:`~forl_ma.baselines.terl.TERLRewardVecEnv`)."""
     make = functools.partial(build_env, config.env)
-    return ParallelVecEnv([make] * int(config.algo.n_envs or 1), subprocess=bool(config.algo.subprocess))
+    vec_env = ParallelVecEnv([make] * int(config.algo.n_envs or 1), subprocess=bool(config.algo.subprocess))
+    return TERLRewardVecEnv(vec_env, config.terl, seed=config.algo.seed) if config.method == "terl" else vec_env
 
 
 def model_class(config: RunConfig):
@@ -91,8 +95,10 @@ def build_model(config: RunConfig, vec_env, tensorboard_log: str | None = None):
     )
     if not config.forl:
         return model_class(config)("MlpPolicy", vec_env, **common)
+    if config.method == "exforl":  # the forecasts come from a separate network (forl_ma.baselines.exforl)
+        common["policy_kwargs"]["horizon"] = config.forecast.horizon
     return model_class(config)(
-        "MlpPolicy",
+        ExFoRLPolicy if config.method == "exforl" else "MlpPolicy",
         vec_env,
         horizon=config.forecast.horizon,
         lam=config.loss.lam,
