@@ -59,7 +59,7 @@ def test_terl_predictor_learns_the_policys_actions_online():
     vec = TERLRewardVecEnv(ParallelVecEnv([_toy_discrete]), spec, seed=0)
     vec.reset()
     first = None
-    for t in range(16):  # always action 2: q must learn it; updates after steps 8 and 16
+    for _ in range(16):  # always action 2: q must learn it; updates after steps 8 and 16
         _, rewards, _, infos = vec.step(np.array([2]))
         first = infos[0]["r_pred"] if first is None else first
     assert vec.last_loss is not None
