@@ -223,10 +223,10 @@ METHOD_FLAGS = {
 }
 
 
-def _train_and_evaluate(tmp_path, method, env_flags, episodes):
+def _train_and_evaluate(tmp_path, method, env_flags, episodes, steps=512, algo=TINY_ALGO):
     out = tmp_path / method
-    argv = ["train", "--method", method, *METHOD_FLAGS[method], "--timesteps", "512", "--n-envs", "2"]
-    argv += [*env_flags, "--algo-kwargs", TINY_ALGO, "--out", str(out)]
+    argv = ["train", "--method", method, *METHOD_FLAGS[method], "--timesteps", str(steps), "--n-envs", "2"]
+    argv += [*env_flags, "--algo-kwargs", algo, "--out", str(out)]
     assert cli_main(argv) == 0
     assert cli_main(["evaluate", str(out), "--episodes", str(episodes)]) == 0
     result = json.loads((out / "eval.json").read_text())
@@ -246,9 +246,63 @@ def test_each_baseline_trains_and_evaluates_from_the_cli_on_lunarlander(tmp_path
 
 @pytest.mark.slow
 def test_each_baseline_trains_and_evaluates_from_the_cli_on_intersection(tmp_path):
-    env_flags = ["--env", "intersection_v0", "--env-kwargs", '{"episode_seconds": 300}']
+    env_flags = ["--env", "intersection_v0", "--env-kwargs", '{"episode_seconds": 150}']
+    algo = '{"n_steps": 64, "batch_size": 64, "n_epochs": 1}'
     for method in sorted(METHOD_FLAGS):
-        result, _ = _train_and_evaluate(tmp_path, method, env_flags, episodes=1)
+        result, _ = _train_and_evaluate(tmp_path, method, env_flags, episodes=1, steps=128, algo=algo)
         assert result["r_env_mean"] < 0  # waiting vehicles cost reward
-        if method == "chunking":  # a chunk of 3 decisions: 100 decisions → 34 chunks
-            assert result["episode_length_mean"] == 34
+        if method == "chunking":  # a chunk of 3 decisions: 50 decisions → 17 chunks
+            assert result["episode_length_mean"] == 17
+
+
+# ---------------------------------------------------------------------- perturbation (Table 4a)
+class _Watch:
+    """Step listener (after the perturbation's): the stop-line distance of each vehicle moved
+    this second and of each vehicle that departed normally, and SUMO's collisions."""
+
+    def __init__(self):
+        self.at_move, self.after_move, self.normal, self.collisions, self._n = {}, {}, [], 0, 0
+
+    def __call__(self, env):
+        conn, p = env.conn, env.perturbation
+        distance = lambda vid: (conn.vehicle.getNextTLS(vid) or [(None, None, -1.0)])[0][2]  # noqa: E731
+        for vid in self.at_move:
+            if vid not in self.after_move and vid in conn.vehicle.getIDList():
+                self.after_move[vid] = distance(vid)
+        moved = [] if p is None else p.moved
+        for vid, _, _ in moved[self._n :]:
+            self.at_move[vid] = distance(vid)
+        self._n = len(moved)
+        chosen = set() if p is None else {v for v in conn.simulation.getDepartedIDList() if p.chosen(v)}
+        self.normal += [distance(v) for v in conn.simulation.getDepartedIDList() if v not in chosen]
+        self.collisions += conn.simulation.getCollidingVehiclesNumber()
+
+
+@pytest.mark.parametrize("share", [0.0, 0.5, 1.0])
+def test_perturbation_moves_the_share_to_50_m_before_the_stop_line(share):
+    from forl_ma.envs import intersection_v0
+
+    env = intersection_v0.parallel_env(episode_seconds=600, perturbation_share=share, vehicle_records=False)
+    watch = _Watch()
+    env.add_step_listener(watch)
+    try:
+        env.reset(seed=3)
+        for t in range(199):  # the 200th step ends the episode and closes SUMO
+            env.step({"A0": t // 10 % 4})
+        assert all(d > 200 for d in watch.normal)  # vehicles not chosen enter far upstream
+        assert share == 1.0 or len(watch.normal) > 40
+        assert watch.collisions == 0
+        if share == 0.0:
+            assert env.perturbation is None and not watch.at_move
+            return
+        p = env.perturbation
+        assert all(d == pytest.approx(50.0) for d in watch.at_move.values())  # placed 50 m before the stop line
+        assert all(50.0 - 20.0 < d <= 50.0 for d in watch.after_move.values() if d >= 0)  # and driving on from there
+        # about ρ of the vehicles are chosen; a few find no free place before they are close (skipped)
+        chosen = len(p.moved) + p.skipped + len(p._pending)
+        assert chosen / p.departed == pytest.approx(share, abs=0.1)
+        assert len(p.moved) >= 0.7 * chosen
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="perturbation_share"):
+        intersection_v0.parallel_env(perturbation_share=1.5)

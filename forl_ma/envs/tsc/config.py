@@ -18,6 +18,7 @@ from typing import Any
 
 from forl_ma.envs.tsc.demand import DemandSpec
 from forl_ma.envs.tsc.measurements import CO2_MODES
+from forl_ma.envs.tsc.perturbation import check_perturbation
 from forl_ma.envs.tsc.rewards import DEFAULT_WEIGHTS
 from forl_ma.envs.tsc.simulation import BACKENDS
 from forl_ma.utils.validation import require_finite
@@ -103,6 +104,9 @@ class TrafficConfig:
         tls_ids: control only these lights (None: every light with a green phase).
         additional_files: extra SUMO ``-a`` files (absolute paths).
         sumo_args: raw extra SUMO options, appended last.
+        perturbation_share: share ρ ∈ [0, 1] of vehicles that appear unexpectedly
+            ``perturbation_distance_m`` before their first edge's end (Table 4a; :mod:`.perturbation`).
+        perturbation_distance_m: where those vehicles appear, before the edge's end [m], > 0.
     """
 
     net_file: str
@@ -132,6 +136,8 @@ class TrafficConfig:
     tls_ids: tuple[str, ...] | None = None
     additional_files: tuple[str, ...] = ()
     sumo_args: tuple[str, ...] = ()
+    perturbation_share: float = 0.0
+    perturbation_distance_m: float = 50.0
 
     def __post_init__(self) -> None:
         numbers = {
@@ -175,6 +181,7 @@ class TrafficConfig:
             self._set("tls_ids", tuple(self.tls_ids))
         self._set("additional_files", tuple(os.path.abspath(os.fspath(f)) for f in _seq(self.additional_files)))
         self._set("sumo_args", tuple(str(a) for a in _seq(self.sumo_args)))
+        check_perturbation(self.perturbation_share, self.perturbation_distance_m)
 
     def _set(self, name: str, value: Any) -> None:
         object.__setattr__(self, name, value)

@@ -48,6 +48,7 @@ from forl_ma.envs.tsc.config import SUMO_PROGRAMS, TrafficConfig
 from forl_ma.envs.tsc.measurements import LaneSampler, SignalMeasurement
 from forl_ma.envs.tsc.metrics import VehicleRecord, counter_episode_metrics, parse_tripinfo, running_metrics, summarize
 from forl_ma.envs.tsc.network import build_signals, read_net
+from forl_ma.envs.tsc.perturbation import attach_perturbation
 from forl_ma.envs.tsc.rendering import TopDownRenderer
 from forl_ma.envs.tsc.rewards import reward_terms
 from forl_ma.envs.tsc.scenario_files import ACTUATED_PROGRAM_ID, ScenarioFiles
@@ -145,6 +146,10 @@ class TSCParallelEnv(ParallelEnv):
 
         # the GlosaSystem, set by forl_ma.glosa.attach_glosa (GLOSA is attached from outside)
         self.glosa = None
+        #: the Table 4a perturbation (vehicles appearing late), when perturbation_share > 0
+        self.perturbation = None
+        if cfg.perturbation_share > 0:
+            attach_perturbation(self, cfg.perturbation_share, cfg.perturbation_distance_m, seed=cfg.seed)
 
     @staticmethod
     def _build_config(net_file, route_file, config, settings) -> TrafficConfig:
