@@ -15,7 +15,8 @@ Tables (paper section 4, appendix A.3):
   3   FoRL RC+LC against FoRL_FAO (no feedback) at L = 2, 5, 10: IF and SAP_IS.
   4a  intersection_v0 under perturbation ρ ∈ {0, 0.25, 0.5} (vehicles appearing 50 m before the
       stop line, evaluation only): PPO, FoRL RC, open-loop chunking at L = 2, 5, 10: r_env,
-      waiting time [s], CO2 [kg].
+      waiting time [s], CO2 [kg]. Traffic envs are evaluated with ``reward_scale=1`` (the
+      paper's reward units; training keeps the env default 0.01).
   5   highway discrete: the Table 1 rows; first measures highway's env steps/s on one core and
       prints it with the budget used.
 
@@ -140,8 +141,9 @@ def run_row(job: dict) -> dict:
     saved, model = load_run(run_dir)
     out: dict[str, Any] = {"row": row.label, "method": row.method, "seed": job["seed"], "train_s": round(train_s, 1)}
     shares = job.get("perturbation") or [None]
+    unscaled = {"reward_scale": 1.0} if "reward_scale" in saved.env.kwargs else {}  # the paper's reward units
     for share in shares:
-        eval_env = saved.env if share is None else saved.env.replace(kwargs={"perturbation_share": share})
+        eval_env = saved.env.replace(kwargs={**unscaled, **({} if share is None else {"perturbation_share": share})})
         res = evaluate_policy(model, eval_env, episodes=job["episodes"], seed=10_000)
         suffix = "" if share is None else f"@rho={share}"
         out[f"r_env{suffix}"] = res["r_env_mean"]
@@ -315,7 +317,7 @@ def run_table(args, table: str, env: str) -> Path:
     agg = aggregate(results, rows)
     if table == "4a":
         cols = [f"{k}@rho={s}" for s in PERTURBATION_SHARES for k in ("r_env", "mean_waiting_time_s", "total_co2_kg")]
-        cols += [f"IF(5)@rho={s}" for s in PERTURBATION_SHARES]
+        cols += [f"IF({h})@rho={s}" for s in PERTURBATION_SHARES for h in (2, 5)]
         percent = {c for c in cols if c.startswith("IF")}
     elif table == "3":
         cols = [f"IF({h})" for h in HORIZONS] + [f"SAP_IS({h})" for h in HORIZONS]
@@ -383,7 +385,7 @@ def main(argv: list[str] | None = None) -> int:
             setattr(args, k, v)
         args.highway_speed = highway_steps_per_s(2.0)
         plan = [
-            ("1", "lunarlander_v0", ["PPO", "FoRL L=2 RC", "TERL", "ExFoRL L=5"]),
+            ("1", "lunarlander_v0", ["PPO", "TERL", "ExFoRL L=5"]),
             ("3", "lunarlander_v0", ["FoRL L=2", "FoRL_FAO L=2"]),
             ("4a", "intersection_v0", ["PPO", "FoRL L=2", "AC L=2"]),
             ("5", "highway_v0", ["PPO"]),
@@ -392,9 +394,9 @@ def main(argv: list[str] | None = None) -> int:
             args.rows = rows
             args.env_kwargs = {"episode_seconds": 60} if env == "intersection_v0" else {}
             args.timesteps = 64 if env == "highway_v0" else QUICK["timesteps"]
-            args.algo_kwargs = (
-                {"n_steps": 32, "batch_size": 32, "n_epochs": 1} if env == "highway_v0" else QUICK["algo_kwargs"]
-            )
+            highway = env == "highway_v0"  # a few env steps/s: the smallest sizes
+            args.algo_kwargs = {"n_steps": 32, "batch_size": 32, "n_epochs": 1} if highway else QUICK["algo_kwargs"]
+            args.probe_size = [60, 30, 30] if highway else QUICK["probe_size"]
             run_table(args, table, env)
         return 0
     if args.table == "5":
