@@ -135,7 +135,13 @@ def run_row(job: dict) -> dict:
         fields["terl"] = row.terl
     config = RunConfig.for_method(row.method, env, forecast=row.forecast or None, loss=row.loss or None, **fields)
     t0 = time.time()
-    if not (run_dir / "run.json").exists() or status(run_dir) != "finished":
+    finished = (run_dir / "run.json").exists() and status(run_dir) == "finished"
+    cached = run_dir / "table_result.json"
+    if finished and cached.exists():  # evaluated and probed before with these settings: reuse
+        previous = json.loads(cached.read_text())
+        if previous.get("settings") == _eval_settings(job):
+            return previous
+    if not finished:
         train(config, run_dir, print_every_s=None, overwrite=True, progress_bar=False)
     train_s = time.time() - t0
     saved, model = load_run(run_dir)
@@ -170,8 +176,15 @@ def run_row(job: dict) -> dict:
             for key in ("SAP", "SAP_IS", "WMU"):
                 out[f"{key}({rec['h']})"] = rec[key]
             out["Q"], out["C"] = rec["Q"], rec["C"]
-    write_json_atomic(run_dir / "table_result.json", out, nan_as_null=True)
+    out["settings"] = _eval_settings(job)
+    write_json_atomic(cached, out, nan_as_null=True)
     return out
+
+
+def _eval_settings(job: dict) -> dict:
+    """What a row's evaluation and probes depend on besides the trained run (JSON-able)."""
+    keys = ("episodes", "probe", "probe_size", "transformer", "q_samples", "perturbation")
+    return json.loads(json.dumps({k: job[k] for k in keys}))
 
 
 # ---------------------------------------------------------------------- aggregation
@@ -180,7 +193,7 @@ def aggregate(results: list[dict], rows: list[Row]) -> list[dict]:
     table = []
     for row in rows:
         mine = [r for r in results if r["row"] == row.label]
-        keys = [k for k in mine[0] if k not in ("row", "method", "seed")] if mine else []
+        keys = [k for k in mine[0] if k not in ("row", "method", "seed", "settings")] if mine else []
         rec: dict[str, Any] = {"row": row.label, "seeds": len(mine)}
         for k in keys:
             vals = [r[k] for r in mine if isinstance(r.get(k), (int, float)) and not _nan(r.get(k))]
