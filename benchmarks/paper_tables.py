@@ -349,7 +349,7 @@ def run_table(args, table: str, env: str) -> Path:
     text = header + "\n" + markdown(agg, cols, percent) + "\n"
     Path(f"{stem}.md").write_text(text)
     write_csv_atomic(Path(f"{stem}.csv"), agg)
-    write_csv_atomic(Path(f"{stem}_per_seed.csv"), results)
+    write_csv_atomic(Path(f"{stem}_per_seed.csv"), [{k: v for k, v in r.items() if k != "settings"} for r in results])
     plot(
         agg,
         ["r_env" if table != "4a" else "r_env@rho=0.0", cols[1 if table != "4a" else 3]],
