@@ -130,6 +130,21 @@ def test_exforl_rl_loss_and_forecast_loss_train_separate_networks():
     venv.close()
 
 
+def test_exforl_continuous_forecasts_are_the_forecasters_means():
+    venv = ParallelVecEnv([lambda: FoRLWrapper(ToyEnv(length=6, agents=("c",)), horizon=3, kappa=0.5)])
+    model = FoRLPPO(
+        ExFoRLPolicy, venv, lam=1.0, n_steps=16, batch_size=16, n_epochs=1, seed=0, policy_kwargs={"horizon": 3}
+    )
+    _fix_logits(model.policy.forecaster[-1], [0.5, -0.5, 0.25, 0.0])  # Â_{t+1} = (0.5, −0.5), Â_{t+2} = (0.25, 0)
+    obs = np.zeros((4, *model.observation_space.shape), np.float32)
+    sampled, _ = model.predict(obs, deterministic=False)
+    assert sampled.shape == (4, 6)
+    assert np.allclose(sampled[:, 2:], [0.5, -0.5, 0.25, 0.0])  # forecasts are not sampled
+    assert len(set(np.round(sampled[:, 0], 6))) > 1  # A_t is
+    model.learn(32)
+    venv.close()
+
+
 def test_exforl_and_fao_configs():
     ex = RunConfig.for_method("exforl", EnvSpec(), forecast={"horizon": 4, "kappa": 0.2})
     assert ex.forl and ex.forecast.feedback and ex.loss.lam > 0
