@@ -68,7 +68,7 @@ from forl_ma.probes.transformer import TransformerConfig
 from forl_ma.runs.config import AlgoSpec, RunConfig
 from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.runs.run_folder import status
-from forl_ma.runs.training import load_run, train
+from forl_ma.runs.training import load_run, read_run_config, train
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 HORIZONS = (2, 5, 10)
@@ -135,7 +135,11 @@ def run_row(job: dict) -> dict:
         fields["terl"] = row.terl
     config = RunConfig.for_method(row.method, env, forecast=row.forecast or None, loss=row.loss or None, **fields)
     t0 = time.time()
-    finished = (run_dir / "run.json").exists() and status(run_dir) == "finished"
+    finished = (
+        (run_dir / "run.json").exists()
+        and status(run_dir) == "finished"
+        and read_run_config(run_dir).to_dict() == config.resolved().to_dict()  # the same run, not another budget
+    )
     cached = run_dir / "table_result.json"
     if finished and cached.exists():  # evaluated and probed before with these settings: reuse
         previous = json.loads(cached.read_text())
