@@ -45,7 +45,7 @@ from stable_baselines3 import PPO
 from forl_ma.agents.forl_ppo import FoRLPPO
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.forl import FoRLWrapper
-from forl_ma.forl.kappa import random_reward_scale, suggest_kappa
+from forl_ma.forl.kappa import random_return_scale, random_reward_scale, suggest_kappa
 from forl_ma.probes.recording import record_dataset
 from forl_ma.probes.report import ProbeConfig, probe_dataset
 from forl_ma.probes.transformer import TransformerConfig
@@ -76,6 +76,10 @@ PURSUIT_SMALL = {
     "obs_range": 5,
     "n_catch": 1,
 }
+#: the same pursuit with a view (15×15) that covers the whole 8×8 grid from any cell: an evader is
+#: always in sight, so the deterministic policy does not get stuck where nothing is visible (the
+#: small view's deterministic policy did, while its sampled actions kept learning)
+PURSUIT_FULL_VIEW = {**PURSUIT_SMALL, "obs_range": 15}
 
 
 def random_controllers(env):
@@ -108,13 +112,26 @@ def executed_entropy(model, obs_batch: np.ndarray) -> float:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--env", default="pettingzoo.sisl.pursuit_v6")
-    p.add_argument("--env-kwargs", type=json.loads, default=PURSUIT_SMALL)
+    p.add_argument("--env-kwargs", type=json.loads, default=PURSUIT_FULL_VIEW)
     p.add_argument("--timesteps", type=int, default=200_000, help="agent-steps per run")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--horizon", type=int, default=5)
     p.add_argument("--kappa", type=float, default=None, help="default: suggest_kappa(share=--kappa-share)")
-    p.add_argument("--kappa-share", type=float, default=0.2)
+    p.add_argument("--kappa-share", type=float, default=0.5)
+    p.add_argument(
+        "--kappa-scale",
+        choices=["return-spread", "abs-reward"],
+        default="return-spread",
+        help="reward scale for suggest_kappa: random_return_scale (offset-free) or random_reward_scale",
+    )
     p.add_argument("--lam", type=float, default=0.5)
+    p.add_argument(
+        "--methods",
+        nargs="+",
+        default=["ppo", "rc+lc"],
+        choices=["ppo", "rc", "lc", "rc+lc"],
+        help="rc: κ only (λ = 0); lc: λ only (κ = 0); rc+lc: both",
+    )
     p.add_argument("--n-envs", type=int, default=4)
     p.add_argument("--eval-episodes", type=int, default=20)
     p.add_argument("--probe-steps", type=int, nargs=3, default=[20_000, 5_000, 5_000], metavar=("TRAIN", "VAL", "TEST"))
@@ -136,12 +153,15 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(a.out)
     th.set_num_threads(1)
     raw = ImportedEnv(a.env, a.env_kwargs)
-    r_scale = random_reward_scale(raw, steps=2000, seed=0)
+    if a.kappa_scale == "return-spread":
+        r_scale = random_return_scale(raw, episodes=100, seed=0)
+    else:
+        r_scale = random_reward_scale(raw, steps=2000, seed=0)
     kappa = a.kappa if a.kappa is not None else suggest_kappa(r_scale, a.horizon, share=a.kappa_share)
     random_eval = evaluate_policy(random_controllers, raw, episodes=a.eval_episodes, seed=10_000)
     print(
-        f"{a.env}: random policy r_env {random_eval['r_env_mean']:.2f}; mean |r_env| per agent-step "
-        f"{r_scale:.3f} -> kappa {kappa:.4f} (share {a.kappa_share}, L={a.horizon})",
+        f"{a.env}: random policy r_env {random_eval['r_env_mean']:.2f}; reward scale "
+        f"{r_scale:.4f} ({a.kappa_scale}) -> kappa {kappa:.4f} (share {a.kappa_share}, L={a.horizon})",
         flush=True,
     )
     algo = dict(
@@ -156,13 +176,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     rows = []
     for seed in a.seeds:
-        for method in ("ppo", "rc+lc"):
-            forl = dict(horizon=a.horizon, kappa=kappa) if method != "ppo" else None
+        for method in a.methods:
+            method_kappa = 0.0 if method == "lc" else kappa
+            method_lam = 0.0 if method == "rc" else a.lam
+            forl = dict(horizon=a.horizon, kappa=method_kappa) if method != "ppo" else None
             factory = ImportedEnv(a.env, a.env_kwargs, forl)
             venv = ParallelVecEnv([factory] * a.n_envs, subprocess=False)
             venv.seed(seed)
             if forl:
-                model = FoRLPPO("MlpPolicy", venv, horizon=a.horizon, lam=a.lam, seed=seed, **algo)
+                model = FoRLPPO("MlpPolicy", venv, horizon=a.horizon, lam=method_lam, seed=seed, **algo)
             else:
                 model = PPO("MlpPolicy", venv, seed=seed, **algo)
             callback = ForecastMetricsCallback(
@@ -173,6 +195,7 @@ def main(argv: list[str] | None = None) -> int:
             wall = time.time() - t0
             venv.close()
             ev = evaluate_policy(model, factory, episodes=a.eval_episodes, seed=10_000)
+            ev_sampled = evaluate_policy(model, factory, episodes=a.eval_episodes, deterministic=False, seed=10_000)
             env = factory()
             ds = record_dataset(
                 env, {ag: model for ag in env.possible_agents}, *a.probe_steps, seed=20_000, progress=False
@@ -195,9 +218,11 @@ def main(argv: list[str] | None = None) -> int:
             row = {
                 "method": method,
                 "seed": seed,
-                "kappa": kappa if forl else 0.0,
+                "kappa": method_kappa if forl else 0.0,
+                "lam": method_lam if forl else 0.0,
                 "r_env": ev["r_env_mean"],
                 "r_env_std_episodes": ev["r_env_std"],
+                "r_env_sampled": ev_sampled["r_env_mean"],
                 "IF_2": ev.get("IF", {}).get(2),
                 f"IF_{a.horizon}": ev.get("IF", {}).get(a.horizon),
                 "SAP_2": sap[2],
@@ -220,6 +245,7 @@ def main(argv: list[str] | None = None) -> int:
             "seeds": a.seeds,
             "kappa": kappa,
             "kappa_share": a.kappa_share,
+            "kappa_scale": a.kappa_scale,
             "horizon": a.horizon,
             "random_r_env": random_eval["r_env_mean"],
             "reward_scale": r_scale,

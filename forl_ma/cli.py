@@ -60,7 +60,7 @@ def _add_train(sub, common) -> None:
         description=f"Train one run. Known env names: {', '.join(registered_envs())}; or an "
         "import path (package.module with parallel_env(), or package.module:factory).",
     )
-    add_fields(p, RunConfig, only=("method", "timesteps"), choices={"method": METHODS})
+    add_fields(p, RunConfig, only=("method", "timesteps", "partners", "groups"), choices={"method": METHODS})
     add_fields(p, EnvSpec, skip=("forecast",))
     add_fields(p, ForecastSpec)
     add_fields(p, LossConditioningSpec, choices={"entropy_heads": ENTROPY_HEADS})

@@ -15,7 +15,10 @@ loadable by path. Accepted specs (:func:`resolve_partner` turns each into a :cla
   travels to the worker);
 - a run folder path (``str`` / ``os.PathLike``): loaded in the worker by
   :class:`RunFolderPolicy`, through the run layer's loader (``forl_ma.runs.training:load_run``
-  by default).
+  by default);
+- :class:`SB3ZipPolicy` ``(path)``: an SB3 ``.zip`` loaded in the worker (by unpickling it: only
+  files you made). Spec *strings* (``"module:callable"``, paths) are read by
+  :func:`forl_ma.runs.teams.partner_from_string`.
 
 A partner's action must be valid for its agent's action space in the env the vec env steps (the
 FoRL-wrapped space if that agent is a FoRL agent); models are checked against the agent's spaces.
@@ -32,6 +35,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from gymnasium import spaces
+from stable_baselines3 import PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 
@@ -142,6 +146,27 @@ class RunFolderPolicy:
             raise ValueError(f"loader must be 'module:function', got {self.loader!r}")
         loaded = getattr(importlib.import_module(module_name), attr)(self.path)
         model = loaded[-1] if isinstance(loaded, tuple) else loaded
+        if not hasattr(model, "policy") and hasattr(model, "single"):  # a team run: its one group's model
+            model = model.single()
+        return PolicyPartner(model.policy, self.deterministic)
+
+
+@dataclass(frozen=True)
+class SB3ZipPolicy:
+    """A partner read from an SB3 ``.zip`` when the runner starts (only the path travels).
+
+    Reading unpickles the zip's ``data`` member, which can run code: name only files you made.
+
+    Args:
+        path: the ``.zip`` file. deterministic: see :class:`PolicyPartner`.
+    """
+
+    path: str
+    deterministic: bool = True
+
+    def load(self) -> PolicyPartner:
+        """The zip's policy (PPO's loader reads any on-policy SB3 zip's policy, FoRL's included)."""
+        model = PPO.load(self.path, device="cpu")
         return PolicyPartner(model.policy, self.deterministic)
 
 
@@ -167,7 +192,7 @@ def resolve_partner(
         return RandomPartner(action_space)
     if isinstance(spec, (str, os.PathLike)):
         spec = RunFolderPolicy(os.fspath(spec))
-    if isinstance(spec, RunFolderPolicy):
+    if isinstance(spec, (RunFolderPolicy, SB3ZipPolicy)):
         spec = spec.load()
     if isinstance(spec, BaseAlgorithm):
         spec = PolicyPartner(spec.policy)
@@ -205,6 +230,8 @@ def describe_partner(spec: PartnerSpec) -> str:
         return f"run:{os.fspath(spec)}"
     if isinstance(spec, RunFolderPolicy):
         return f"run:{spec.path}"
+    if isinstance(spec, SB3ZipPolicy):
+        return f"zip:{spec.path}"
     if isinstance(spec, (BaseAlgorithm, BasePolicy, PolicyPartner)):
         return f"model:{type(spec).__name__}"
     if isinstance(spec, FromEnv):

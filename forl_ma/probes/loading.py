@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from gymnasium import spaces
 from stable_baselines3 import PPO
@@ -28,6 +29,7 @@ from forl_ma.envs.tsc import controllers as C
 from forl_ma.forl.spec import ForecastSpec
 from forl_ma.probes.policies import ControllerPolicy, ProbePolicy, SB3Policy
 from forl_ma.runs.checkpoint import load_sb3_zip
+from forl_ma.runs.teams import Team
 from forl_ma.runs.training import load_run
 
 __all__ = ["ProbeTarget", "load_target"]
@@ -94,7 +96,17 @@ def load_target(
         if env_name is not None and env_name != config.env.label:
             raise ValueError(f"run {path} was trained on {config.env.label!r}, not {env_name!r}")
         env = build_env(config.env.replace(kwargs=env_kwargs))
-        pol = SB3Policy(model, deterministic=deterministic, name=path.name)
+        if isinstance(model, Team):  # a team run: each group's model and the partners, every agent probed
+            shared: dict[int, Any] = {}  # one SB3Policy per group model, shared by its agents
+            policies = {
+                a: shared.setdefault(id(p), SB3Policy(p, deterministic=deterministic, name=f"{path.name}:{a}"))
+                if hasattr(p, "predict")
+                else p
+                for a, p in model.policies(env).items()
+            }
+        else:
+            pol = SB3Policy(model, deterministic=deterministic, name=path.name)
+            policies = {a: pol for a in env.possible_agents}
         info = {"kind": "run", "path": str(path), "config": config.to_dict(), "env_kwargs": env_kwargs}
         run_json = path / "run.json"
         if run_json.exists():
@@ -102,7 +114,7 @@ def load_target(
                 info["run"] = json.loads(run_json.read_text())
             except json.JSONDecodeError:
                 pass
-        return ProbeTarget(label or path.name, env, {a: pol for a in env.possible_agents}, info)
+        return ProbeTarget(label or path.name, env, policies, info)
     if path.suffix == ".zip" and path.exists():
         if env_name is None:
             raise ValueError(f"model file {path} needs --env (a run folder carries its env in config.json)")

@@ -22,7 +22,7 @@ import typing
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from forl_ma.utils.cli_args import json_object
+from forl_ma.utils.cli_args import json_object, key_value, word_or_json_object
 
 __all__ = ["field_docs", "add_fields", "given_fields"]
 
@@ -32,7 +32,10 @@ FLAG_NAMES: dict[tuple[str, str], tuple[str, ...]] = {
     ("EnvSpec", "agents"): ("--forl-agents",),
     ("AlgoSpec", "kwargs"): ("--algo-kwargs",),
     ("ForecastSpec", "horizon"): ("-L", "--horizon"),
+    ("RunConfig", "partners"): ("--partner",),
 }
+#: mapping fields given as a repeatable ``--flag KEY=VALUE`` (one entry per use)
+PAIR_FIELDS = {("RunConfig", "partners")}
 
 
 def field_docs(cls: type) -> dict[str, str]:
@@ -63,6 +66,14 @@ def _plain(tp: Any) -> Any:
         args = [a for a in typing.get_args(tp) if a is not type(None)]
         return str if str in args else _plain(args[0])
     return tp
+
+
+def _word_or_mapping(tp: Any) -> bool:
+    """``Mapping[...] | str`` (e.g. ``groups``: ``auto`` or a JSON object)."""
+    if typing.get_origin(tp) not in (typing.Union, types.UnionType):
+        return False
+    args = typing.get_args(tp)
+    return str in args and any(typing.get_origin(a) in (Mapping, dict) for a in args)
 
 
 def add_fields(
@@ -100,7 +111,12 @@ def add_fields(
         if tp is not bool:
             kw["metavar"] = f.name.upper()
         origin = typing.get_origin(tp)
-        if tp is bool:
+        if (cls.__name__, f.name) in PAIR_FIELDS:
+            kw.update(action="append", type=key_value, metavar="KEY=VALUE")
+            kw["help"] += "; repeat the flag for several entries"
+        elif _word_or_mapping(hints[f.name]):
+            kw.update(type=word_or_json_object, metavar="WORD|JSON")
+        elif tp is bool:
             kw["action"] = argparse.BooleanOptionalAction
         elif tp in (int, float, str):
             kw["type"] = tp
@@ -122,6 +138,13 @@ def given_fields(ns: argparse.Namespace, cls: type) -> dict[str, Any]:
         dest = _dest(cls, f.name)
         if hasattr(ns, dest):
             value = getattr(ns, dest)
+            if (cls.__name__, f.name) in PAIR_FIELDS:
+                keys = [k for k, _ in value]
+                dupes = sorted({k for k in keys if keys.count(k) > 1})
+                if dupes:
+                    raise ValueError(f"{flag_of(cls, f.name)} given twice for {dupes}")
+                out[f.name] = dict(value)
+                continue
             out[f.name] = tuple(value) if isinstance(value, list) else value
     return out
 

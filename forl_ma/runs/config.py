@@ -166,6 +166,13 @@ class RunConfig:
         algo: the learner (:class:`AlgoSpec`).
         timesteps: env steps to train, > 0.
         init_from: run folder this run fine-tunes (None: trained from scratch).
+        partners: agents (or groups of ``groups``) that act from a given policy instead of
+            being trained: name → ``"random"``, ``"module:callable"`` (a scripted ``(obs, info)
+            -> action``), ``"module:factory"`` (a :class:`~forl_ma.agents.partners.FromEnv`
+            factory), a run folder or an SB3 ``.zip`` path (None: every agent trains).
+        groups: one shared policy per group of agents with identical spaces: group → agents,
+            or ``"auto"`` (group by spaces); None: one policy when the trained agents share
+            spaces, else as ``"auto"``.
     """
 
     env: EnvSpec = field(default_factory=lambda: EnvSpec(forecast=ForecastSpec()))
@@ -174,8 +181,11 @@ class RunConfig:
     algo: AlgoSpec = field(default_factory=AlgoSpec)
     timesteps: int = 1_000_000
     init_from: str | None = None
+    partners: Mapping[str, str] | None = None
+    groups: Mapping[str, tuple[str, ...]] | str | None = None
 
     def __post_init__(self) -> None:
+        _check_team_fields(self)
         if self.method not in METHODS:
             raise ConfigError(f"method must be one of {METHODS}, got {self.method!r}")
         for name, cls in (("env", EnvSpec), ("algo", AlgoSpec)):
@@ -304,6 +314,17 @@ class RunConfig:
             "algo": algo,
             "timesteps": self.timesteps,
             "init_from": self.init_from,
+            # written only when set, so configs without a team read (and compare) as before
+            **({"partners": dict(self.partners)} if self.partners is not None else {}),
+            **(
+                {
+                    "groups": self.groups
+                    if isinstance(self.groups, str)
+                    else {g: list(m) for g, m in self.groups.items()}
+                }
+                if self.groups is not None
+                else {}
+            ),
         }
 
     @classmethod
@@ -335,6 +356,50 @@ class RunConfig:
             return spec_from_dict(cls, data, "config")
         except (ValueError, TypeError) as exc:
             raise ConfigError(f"{source}: {exc}") from None
+
+
+def _check_team_fields(config: RunConfig) -> None:
+    """Validate (and freeze) ``partners`` and ``groups`` as far as possible without the env
+    (unknown agents and mixed spaces are checked by :func:`forl_ma.runs.teams.plan_team`)."""
+    partners, groups = config.partners, config.groups
+    if partners is not None:
+        if not isinstance(partners, Mapping) or not partners:
+            raise ConfigError(f"partners must be a non-empty mapping agent → spec (or null), got {partners!r}")
+        for name, spec in partners.items():
+            if not isinstance(name, str) or not name:
+                raise ConfigError(f"partners: agent names must be non-empty strings, got {name!r}")
+            if not isinstance(spec, str) or not spec.strip():
+                raise ConfigError(
+                    f"partners.{name}: a partner spec is a string ('random', 'module:callable', a run folder "
+                    f"or an SB3 .zip path), got {spec!r}"
+                )
+        object.__setattr__(config, "partners", dict(partners))
+    if groups is None:
+        return
+    if isinstance(groups, str):
+        if groups != "auto":
+            raise ConfigError(f"groups must be 'auto', a mapping group → agents, or null; got {groups!r}")
+        return
+    if not isinstance(groups, Mapping) or not groups:
+        raise ConfigError(f"groups must be 'auto', a non-empty mapping group → agents, or null; got {groups!r}")
+    seen: dict[str, str] = {}
+    frozen: dict[str, tuple[str, ...]] = {}
+    for g, members in groups.items():
+        if not isinstance(g, str) or not g:
+            raise ConfigError(f"groups: group names must be non-empty strings, got {g!r}")
+        if isinstance(members, (str, bytes)) or not isinstance(members, (list, tuple)) or not members:
+            raise ConfigError(f"groups.{g} must be a non-empty list of agents, got {members!r}")
+        for a in members:
+            if not isinstance(a, str):
+                raise ConfigError(f"groups.{g}: agent names must be strings, got {a!r}")
+            if a in seen:
+                raise ConfigError(f"agent {a!r} is in two groups: {seen[a]!r} and {g!r}")
+            seen[a] = g
+        frozen[g] = tuple(members)
+    both = sorted(set(seen) & set(partners or {}))
+    if both:
+        raise ConfigError(f"agents {both} are both in a trained group and given a partner; choose one")
+    object.__setattr__(config, "groups", frozen)
 
 
 def load_config(path: str | Path) -> RunConfig:
@@ -387,6 +452,7 @@ def _coerce(tp: Any, value: Any, path: str) -> Any:
         options = [a for a in args if a is not type(None)]
         if str in options and isinstance(value, str):
             return value
+        options = [a for a in options if a is not str]  # not a string: read it as the other kind
         options = [a for a in options if typing.get_origin(a) is not typing.get_origin(typing.Callable[[], None])]
         if len(options) == 1:
             return _coerce(options[0], value, path)

@@ -21,6 +21,7 @@ from forl_ma.envs.spec import EnvSpec, build_env
 from forl_ma.forl import ForecastStats
 from forl_ma.probes.policies import ControllerPolicy
 from forl_ma.runs.rollout import as_policies, rollout
+from forl_ma.runs.teams import Team
 
 __all__ = ["evaluate_policy"]
 
@@ -35,7 +36,8 @@ def evaluate_policy(
     """Run ``episodes`` episodes (episode i resets with ``seed + i``).
 
     Args:
-        model: the policy: an SB3 model (one set of parameters for every agent), a
+        model: the policy: a :class:`~forl_ma.runs.teams.Team` (what ``load_run`` gives for a
+            run with partners or groups), an SB3 model (one set of parameters for every agent), a
             :class:`~forl_ma.probes.policies.ProbePolicy`, ``{agent: policy}``, or scripted
             controllers as a callable ``make(env) -> {agent: controller}`` whose controllers
             have ``act(observation, info) -> action`` and optionally ``reset()`` (e.g.
@@ -47,7 +49,8 @@ def evaluate_policy(
         seed: reset seed of episode 0.
     Returns:
         dict with ``r_env_mean``, ``r_env_std``, ``r_env_per_episode`` (mean over agents of each
-        agent's episode sum of r_env), ``IF`` / ``ERR`` {h: value}, ``episode_length_mean``,
+        agent's episode sum of r_env), ``r_env_per_agent`` ({agent: mean episode r_env}, every
+        agent, trained or partner), ``IF`` / ``ERR`` {h: value}, ``episode_length_mean``,
         and ``episode_metrics`` (per episode, when the env reports ``infos[agent]["episode_metrics"]``).
     """
     if episodes < 1:
@@ -55,17 +58,22 @@ def evaluate_policy(
     env_ = build_env(env) if isinstance(env, EnvSpec) else env()
     try:
         agents = list(env_.possible_agents)
-        if hasattr(model, "predict") or isinstance(model, dict):
+        if isinstance(model, Team):  # a team run: its groups' models and its partners, every agent
+            policies = as_policies(model.policies(env_), agents, deterministic=deterministic)
+        elif hasattr(model, "predict") or isinstance(model, dict):
             policies = as_policies(model, agents, deterministic=deterministic)
         else:  # scripted controllers: make(env) -> {agent: controller}
             policies = {a: ControllerPolicy(c) for a, c in model(env_).items()}
         returns, lengths, metrics = [], [], []
+        per_agent: dict[str, list[float]] = defaultdict(list)
         stats = ForecastStats()
         ep_ret: dict[str, float] = defaultdict(float)
         for step in rollout(env_, policies, episodes=episodes, seed=seed):
             _accumulate(step.agents, step.infos, step.rewards, ep_ret, stats)
             if step.episode_over:
                 returns.append(float(np.mean(list(ep_ret.values()))))
+                for a, r in ep_ret.items():
+                    per_agent[a].append(r)
                 lengths.append(step.t + 1)
                 ep_metrics = {a: i["episode_metrics"] for a, i in step.infos.items() if "episode_metrics" in i}
                 if ep_metrics:
@@ -80,6 +88,7 @@ def evaluate_policy(
         "r_env_mean": float(np.mean(returns)),
         "r_env_std": float(np.std(returns)),
         "r_env_per_episode": returns,
+        "r_env_per_agent": {a: float(np.mean(per_agent[a])) for a in agents if a in per_agent},
         "episode_length_mean": float(np.mean(lengths)),
         stats.prefix: stats.rates(),
     }

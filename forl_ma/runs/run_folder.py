@@ -408,16 +408,20 @@ class RunFolder:
     def latest(self) -> Path | None:
         return latest_checkpoint(self.path)
 
-    def save(self, snapshot: Snapshot, final: bool = False) -> Path:
+    def save(self, snapshot: Snapshot, final: bool = False, under: Path | None = None) -> Path:
         """Write ``snapshot`` as the newest checkpoint, switch the pointer, drop the older one.
+
+        ``under``: a sub-folder of the run holding its own ``checkpoints/`` (one per group of a
+        team run, :mod:`forl_ma.runs.teams`); default the run folder.
 
         Raises:
             CheckpointWriteError: when writing fails (disk full, read-only); the previous
                 checkpoint and the pointer are untouched and no temporary file is left.
         """
-        root = self.path / CHECKPOINTS
+        base = self.path if under is None else Path(under)
+        root = base / CHECKPOINTS
         name = f"{snapshot.num_timesteps:012d}"
-        previous = self.latest()
+        previous = latest_checkpoint(base)
         target = root / name
         if previous == target:  # the same boundary again (an interrupt right after a checkpoint): same state
             write_json_atomic(root / LATEST, {"step": snapshot.num_timesteps, "dir": name, "final": bool(final)})
@@ -460,10 +464,18 @@ class CheckpointCallback(BaseCallback):
         extra: JSON values stored with every snapshot (e.g. ``target_timesteps``).
         resume_from: the snapshot a resumed run started from: its RNG states are restored at
             the first boundary (after SB3's set-up, which does not draw random numbers).
+        under: write the checkpoints under this sub-folder (a team run's group), without
+            touching ``run.json``.
     """
 
     def __init__(
-        self, folder: RunFolder, every: int, metrics, extra: dict | None = None, resume_from: Snapshot | None = None
+        self,
+        folder: RunFolder,
+        every: int,
+        metrics,
+        extra: dict | None = None,
+        resume_from: Snapshot | None = None,
+        under: Path | None = None,
     ):
         super().__init__()
         if every <= 0:
@@ -473,6 +485,7 @@ class CheckpointCallback(BaseCallback):
         self.metrics = metrics
         self.extra = dict(extra or {})
         self._resume_from = resume_from
+        self.under = under
         self.last: Snapshot | None = None
         self.last_written = resume_from.num_timesteps if resume_from is not None else None
 
@@ -485,9 +498,10 @@ class CheckpointCallback(BaseCallback):
         if self.last_written is None:
             self.last_written = step
         elif step - self.last_written >= self.every:
-            self.folder.save(self.last)
+            self.folder.save(self.last, under=self.under)
             self.last_written = step
-            self.folder.update(checkpoint_step=step, timesteps=step)
+            if self.under is None:
+                self.folder.update(checkpoint_step=step, timesteps=step)
 
     def _on_step(self) -> bool:
         return True

@@ -49,6 +49,16 @@ from forl_ma.runs.run_folder import (
     signals_deferred,
     unsafe_env_options,
 )
+from forl_ma.runs.teams import (
+    Team,
+    TeamPlan,
+    is_team_run,
+    load_team,
+    plan_team,
+    team_vec_env,
+    train_team_in,
+    write_grouping,
+)
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 __all__ = [
@@ -66,9 +76,12 @@ __all__ = [
 ]
 
 
-def build_vec_env(config: RunConfig) -> ParallelVecEnv:
+def build_vec_env(config: RunConfig, plan: TeamPlan | None = None) -> ParallelVecEnv:
     """``config.algo.n_envs`` copies of ``build_env(config.env)`` (in worker processes when
-    ``config.algo.subprocess``); ``config`` should be :meth:`~RunConfig.resolved`."""
+    ``config.algo.subprocess``); ``config`` should be :meth:`~RunConfig.resolved`. A one-group
+    ``plan`` with partners (:func:`~forl_ma.runs.teams.plan_team`) gets them in the vec env."""
+    if plan is not None and not plan.is_default:
+        return team_vec_env(config, plan)
     make = functools.partial(build_env, config.env)
     return ParallelVecEnv([make] * int(config.algo.n_envs or 1), subprocess=bool(config.algo.subprocess))
 
@@ -122,7 +135,12 @@ CHECKPOINT_EVERY = 10_000
 
 
 def _apply_forl_weights(model, config: RunConfig) -> None:
-    """Set the loss-side FoRL settings (λ, β, entropy heads) of a loaded model from ``config``."""
+    """Set the loss-side FoRL settings (λ, β, entropy heads) of a loaded model (or of each
+    model of a :class:`~forl_ma.runs.teams.Team`) from ``config``."""
+    if isinstance(model, Team):
+        for m in model.models.values():
+            _apply_forl_weights(m, config)
+        return
     if config.forl:
         model.lam, model.forecast_beta, model.entropy_heads = (
             config.loss.lam,
@@ -174,13 +192,59 @@ def train(
     config = config.resolved()
     run_dir = Path(run_dir)
     config_dict = config.to_dict()
+    plan = plan_team(config)  # partners and groups checked against the env before the folder is touched
     with signals_as_interrupt():
         folder = RunFolder.open(run_dir, config_dict, overwrite=overwrite, resume=resume)
         with folder:
-            return _train_in(folder, config, progress_bar, print_every_s, model, checkpoint_every)
+            if plan.grouped:
+                return _train_team(folder, config, plan, progress_bar, print_every_s, model, checkpoint_every)
+            return _train_in(folder, config, progress_bar, print_every_s, model, checkpoint_every, plan)
 
 
-def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s, model, checkpoint_every) -> Path:
+def _train_team(
+    folder: RunFolder, config: RunConfig, plan: TeamPlan, progress_bar, print_every_s, model, checkpoint_every
+) -> Path:
+    """The grouped branch of :func:`train`: one model per group (:func:`~forl_ma.runs.teams.train_team_in`)."""
+    run_dir = folder.path
+    th.set_num_threads(config.algo.torch_threads)
+    if progress_bar is None:
+        progress_bar = sys.stdout.isatty()
+    every = int(checkpoint_every or folder.record.get("checkpoint_every") or CHECKPOINT_EVERY)
+    if folder.mode == "new":
+        write_json_atomic(run_dir / "config.json", config.to_dict())
+    folder.start(command=sys.argv, checkpoint_every=every, from_step=0)
+    t0 = time.time()
+    try:
+        state = train_team_in(
+            folder, config, plan, build_model, save_model_atomic, progress_bar, print_every_s, model, every
+        )
+        with signals_deferred():
+            folder.finish(state, wall_s=round(time.time() - t0, 1))
+    except KeyboardInterrupt:
+        with contextlib.suppress(OSError):
+            folder.finish("interrupted")
+        raise
+    except Exception as exc:
+        if folder.record.get("status") == "running":
+            with contextlib.suppress(OSError):
+                folder.finish("failed", error=f"{type(exc).__name__}: {exc}")
+        raise
+    if state == "interrupted":
+        raise KeyboardInterrupt(
+            f"training interrupted; partial run saved in {run_dir} (resume: forl-ma train --resume {run_dir})"
+        )
+    return run_dir
+
+
+def _train_in(
+    folder: RunFolder,
+    config: RunConfig,
+    progress_bar,
+    print_every_s,
+    model,
+    checkpoint_every,
+    plan: TeamPlan | None = None,
+) -> Path:
     run_dir = folder.path
     th.set_num_threads(config.algo.torch_threads)
     if progress_bar is None:
@@ -189,6 +253,10 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
     every = int(checkpoint_every or record.get("checkpoint_every") or CHECKPOINT_EVERY)
     if folder.mode == "new":
         write_json_atomic(run_dir / "config.json", config.to_dict())
+    if plan is not None and not plan.is_default:
+        write_grouping(run_dir, plan)
+    if isinstance(model, Team):
+        model = model.single()
     checkpoint = folder.latest() if folder.mode == "resume" else None
     state = "running"
     folder.start(command=sys.argv, checkpoint_every=every, from_step=0 if checkpoint is None else int(checkpoint.name))
@@ -196,7 +264,7 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
     vec_env = None
     try:
         resumed_from = None
-        vec_env = build_vec_env(config)
+        vec_env = build_vec_env(config, plan)
         if checkpoint is not None:
             resumed_from = read_snapshot(checkpoint)
             model = load_checkpoint(
@@ -346,6 +414,7 @@ def read_run_config(run_dir: str | Path, trust_pickle: bool = False) -> RunConfi
         raise FileNotFoundError(f"{run_dir} is not a run folder (no config.json)")
     config = load_config(path)
     unsafe = unsafe_env_options(dict(config.env.kwargs))
+    unsafe += [f"partners.{a} (an SB3 .zip)" for a, spec in (config.partners or {}).items() if spec.endswith(".zip")]
     if unsafe and not trust_pickle:
         raise ValueError(
             f"{path} sets env options that make the simulator write or read extra files "
@@ -356,6 +425,9 @@ def read_run_config(run_dir: str | Path, trust_pickle: bool = False) -> RunConfi
 
 def load_run(run_dir: str | Path, device: str = "cpu", trust_pickle: bool = False):
     """Return ``(config, model)`` of a run folder, without running any code stored in it.
+
+    A team run (partners or groups: ``grouping.json``) gives a :class:`~forl_ma.runs.teams.Team`
+    as the model: ``{agent: model}`` of its groups, with ``Team.policies(env)`` adding the partners.
 
     The model is rebuilt from ``config.json`` and the spaces stored with the latest checkpoint
     (``checkpoints/latest.json``), then its safetensors weights are loaded. A folder with only
@@ -368,6 +440,8 @@ def load_run(run_dir: str | Path, device: str = "cpu", trust_pickle: bool = Fals
     """
     run_dir = Path(run_dir)
     config = read_run_config(run_dir, trust_pickle=trust_pickle)
+    if is_team_run(run_dir):
+        return config, load_team(run_dir, config, build_model, device=device)
     checkpoint = latest_checkpoint(run_dir)
     if checkpoint is not None:
         model = load_checkpoint(checkpoint, lambda env: build_model(config, env))

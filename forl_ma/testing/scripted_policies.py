@@ -15,7 +15,16 @@ import numpy as np
 
 from forl_ma.probes.policies import CallablePolicy
 
-__all__ = ["CYCLE", "cycle_from_obs", "cycle_policy", "iid_policy", "linear_gaussian_policy", "linear_softmax_policy"]
+__all__ = [
+    "CYCLE",
+    "ZeroActionPartner",
+    "cycle_from_obs",
+    "cycle_policy",
+    "first_action",
+    "iid_policy",
+    "linear_gaussian_policy",
+    "linear_softmax_policy",
+]
 
 #: the actions :func:`cycle_policy` plays at clock phases 0, 1, 2, 3
 CYCLE = [0, 1, 2, 3]
@@ -67,3 +76,25 @@ def linear_gaussian_policy(W: np.ndarray) -> CallablePolicy:
         return np.asarray(o, dtype=np.float64) @ W.T
 
     return CallablePolicy(mean, probs_fn=mean, batched=True, continuous=True, name="lingauss")
+
+
+def first_action(obs, info) -> int:
+    """A scripted partner ``(obs, info) -> action`` for ``Discrete`` agents: always action 0
+    (``--partner AGENT=forl_ma.testing.scripted_policies:first_action``)."""
+    return 0
+
+
+class ZeroActionPartner:
+    """A partner built from the env (``--partner AGENT=forl_ma.testing.scripted_policies:ZeroActionPartner``
+    builds ``ZeroActionPartner(env, agent)``): the lowest ``Discrete`` action, or the zero vector
+    of a ``Box``, clipped to the bounds."""
+
+    def __init__(self, env, agent: str):
+        space = env.action_space(agent)
+        if hasattr(space, "n"):
+            self.action: object = int(getattr(space, "start", 0))
+        else:
+            self.action = np.clip(np.zeros(space.shape, dtype=space.dtype), space.low, space.high)
+
+    def act(self, obs, info):
+        return self.action

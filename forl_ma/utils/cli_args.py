@@ -15,3 +15,16 @@ def json_object(text: str) -> dict:
     if not isinstance(value, dict):
         raise argparse.ArgumentTypeError("must be a JSON object, e.g. '{\"continuous\": true}'")
     return value
+
+
+def key_value(text: str) -> tuple[str, str]:
+    """Parse ``KEY=VALUE`` (e.g. ``--partner evader_0=random``); the value may contain ``=``."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip() or not value.strip():
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    return key.strip(), value.strip()
+
+
+def word_or_json_object(text: str) -> str | dict:
+    """A JSON object (text starting with ``{``) or a plain word such as ``auto``."""
+    return json_object(text) if text.lstrip().startswith("{") else text
