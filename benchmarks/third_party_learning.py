@@ -1,18 +1,24 @@
 """Learning check on a third-party cooperative PettingZoo env: FoRL (RC+LC) against PPO over seeds.
 
 The env is not one of ours: by default PettingZoo SISL's ``pursuit_v6`` at a size where PPO's
-training return improves on 2 cores (2 pursuers, 2 random evaders, 8×8 grid, a catch needs 1 pursuer, 100-step episodes,
-5×5 view), loaded by import path exactly as a user's env would be. (mpe2's ``simple_spread_v4``
-did not learn at 300k agent-steps here: PPO −26 → −20 per agent-episode against a uniform random
-policy's −19.4; pursuit at its default size did not learn at 28k steps either.)
+training return improves on 2 cores (2 pursuers, 2 random evaders, 8×8 grid, a catch needs 1
+pursuer, 100-step episodes) with a 15×15 view that covers the grid (with the 5×5 view the
+sampled policy learned but the deterministic one got stuck where no evader was in sight, and beat
+random on 1 of 3 seeds), loaded by import path exactly as a user's env would be. (mpe2's
+``simple_spread_v4`` did not learn at 300k agent-steps here: PPO −26 → −20 per agent-episode
+against a uniform random policy's −19.4; pursuit at its default size did not learn at 28k steps.)
 All agents share one policy (parameter sharing). For each seed and method the script trains,
-evaluates the deterministic policy (r_env, IF(h)), measures the executed action's entropy (a
-collapsed policy forecasts itself trivially: IF is only meaningful beside a non-zero entropy),
-records a probe dataset and trains SAP(h) on it.
+evaluates the deterministic and the sampled policy (r_env, IF(h)), measures the executed
+action's entropy (a collapsed policy forecasts itself trivially: IF is only meaningful beside a
+non-zero entropy), records a probe dataset and trains SAP(h) on it. ``--methods rc lc`` run the
+ablations (κ only, λ only).
 
-κ is set by the library's rule (:func:`forl_ma.forl.kappa.suggest_kappa`): the largest possible
-forecast penalty per step, κ Σ_k β^{k−1}, is a fixed share of the env's mean |r_env| per agent
-step under a random policy — so κ follows the env's own reward scale.
+κ is set by the library's rule (:func:`forl_ma.forl.kappa.suggest_kappa`) on the random
+policy's return spread (:func:`~forl_ma.forl.kappa.random_return_scale`, ``--kappa-scale``):
+the largest possible forecast penalty of an episode is ``--kappa-share`` of the spread of random
+episode returns. The mean-|r_env| scale (``--kappa-scale abs-reward``, share 0.2: κ = 0.005)
+counted pursuit's constant −0.1 per step, made a random policy pay −1.55 r_pred per episode
+against PPO's whole training gain of ≈ 2.5, and RC+LC collapsed onto one action on 2 of 3 seeds.
 
 "Keeps ≥ 90 % of PPO's return" on an env whose returns are negative is measured against the
 random policy: (r_FoRL − r_random) / (r_PPO − r_random) ≥ 0.9.
@@ -20,8 +26,10 @@ random policy: (r_FoRL − r_random) / (r_PPO − r_random) ≥ 0.9.
     python benchmarks/third_party_learning.py                  # 3 seeds, 200k agent-steps each
     python benchmarks/third_party_learning.py --quick          # smoke run (seconds)
     # seeds in parallel processes, then one table:
-    for s in 0 1 2; do python benchmarks/third_party_learning.py --seeds $s --out results/tp/s$s & done; wait
-    python benchmarks/third_party_learning.py --combine results/tp/s0 results/tp/s1 results/tp/s2 --out results/tp
+    for s in 0 1 2; do for m in ppo rc+lc; do
+      nice -n 10 python benchmarks/third_party_learning.py --seeds $s --methods $m --out results/tp/$m-s$s &
+    done; done; wait
+    python benchmarks/third_party_learning.py --combine results/tp/*-s* --out results/tp
 
 Prints a markdown table (mean ± std over seeds) and writes ``results/third_party/`` (per-run
 JSON rows, ``table.csv``, ``summary.json``).
@@ -66,7 +74,7 @@ class ImportedEnv:
 
 
 #: a pursuit size at which PPO's training return improves within 200k agent-steps on 2 cores (measured:
-#: −9.9 → −6.4 … −8.1; the deterministic policy beat the random one's −9.56 on 1 of 3 seeds)
+#: −9.9 → −6.4 … −8.1 with sampled actions; the deterministic policy beat the random one's −9.56 on 1 of 3 seeds)
 PURSUIT_SMALL = {
     "n_pursuers": 2,
     "n_evaders": 2,
