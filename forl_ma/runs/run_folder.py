@@ -498,7 +498,10 @@ class CheckpointCallback(BaseCallback):
         if self.last_written is None:
             self.last_written = step
         elif step - self.last_written >= self.every:
-            self.folder.save(self.last, under=self.under)
+            if self.under is None:
+                self.folder.save(self.last)
+            else:
+                self.folder.save(self.last, under=self.under)
             self.last_written = step
             if self.under is None:
                 self.folder.update(checkpoint_step=step, timesteps=step)

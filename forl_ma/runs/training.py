@@ -264,7 +264,7 @@ def _train_in(
     vec_env = None
     try:
         resumed_from = None
-        vec_env = build_vec_env(config, plan)
+        vec_env = build_vec_env(config) if plan is None or plan.is_default else build_vec_env(config, plan)
         if checkpoint is not None:
             resumed_from = read_snapshot(checkpoint)
             model = load_checkpoint(
