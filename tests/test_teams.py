@@ -82,6 +82,7 @@ def test_cli_partner_and_groups_flags_and_their_errors(tmp_path, capsys):
     assert "mixes agents of different" in capsys.readouterr().err and not out.exists()
 
 
+@pytest.mark.slow
 def test_grouped_run_trains_each_group_and_a_fresh_process_rebuilds_the_team(tmp_path):
     run = tmp_path / "toy"
     cmd = ["train", "--env", TOY, "--method", "rc+lc", "-L", "2", "--timesteps", "128", *TINY, "--out", str(run)]
@@ -114,6 +115,7 @@ def test_grouped_run_trains_each_group_and_a_fresh_process_rebuilds_the_team(tmp
     assert all(m.num_timesteps > 64 for m in team.models.values())
 
 
+@pytest.mark.slow
 def test_mixed_team_on_pursuit_from_one_cli_command_then_evaluate_finetune_probe(tmp_path):
     pytest.importorskip("pettingzoo.sisl.pursuit_v6")
     run = tmp_path / "mixed"
