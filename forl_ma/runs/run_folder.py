@@ -61,7 +61,13 @@ HEARTBEAT_S = 10.0
 #: a "running" run whose heartbeat is older than this [s] is dead
 STALE_S = 120.0
 #: ``run.json`` status values and what :func:`status` reports for them
-_FINAL = {"completed": "finished", "finished": "finished", "interrupted": "interrupted", "failed": "failed"}
+_FINAL = {
+    "completed": "finished",
+    "finished": "finished",
+    "interrupted": "interrupted",
+    "stopped": "stopped",
+    "failed": "failed",
+}
 
 
 class RunLockedError(FileExistsError):
@@ -149,8 +155,9 @@ def _read_json(path: Path) -> Any:
 
 
 def status(run_dir: str | Path) -> str:
-    """What became of a run: ``"running"``, ``"finished"``, ``"interrupted"``, ``"failed"`` or
-    ``"dead"`` (``run.json`` says running but its process is gone, nobody holds the lock, or the
+    """What became of a run: ``"running"``, ``"finished"``, ``"interrupted"``, ``"stopped"`` (a
+    requested stop: :class:`~forl_ma.runs.callbacks.StopTraining` or train's ``stop`` event),
+    ``"failed"`` or ``"dead"`` (``run.json`` says running but its process is gone, nobody holds the lock, or the
     heartbeat is older than :data:`STALE_S` seconds).
 
     Raises:
@@ -387,7 +394,7 @@ class RunFolder:
                 self.update()
 
     def finish(self, state: str, **fields) -> None:
-        """Stop the heartbeat and record the final ``state`` ("completed", "interrupted", "failed")."""
+        """Stop the heartbeat and record the final ``state`` ("completed", "interrupted", "stopped", "failed")."""
         self._stop_heartbeat()
         self.update(status=state, **fields)
 

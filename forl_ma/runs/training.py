@@ -27,6 +27,7 @@ import dataclasses
 import functools
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -37,7 +38,7 @@ from stable_baselines3.common.callbacks import CallbackList
 from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.envs.spec import build_env
-from forl_ma.runs.callbacks import ForecastMetricsCallback
+from forl_ma.runs.callbacks import ForecastMetricsCallback, RolloutHook
 from forl_ma.runs.checkpoint import capture, load_checkpoint, load_sb3_zip, read_snapshot, restore
 from forl_ma.runs.config import RunConfig, load_config
 from forl_ma.runs.run_folder import (
@@ -141,6 +142,8 @@ def train(
     overwrite: bool = False,
     resume: bool = False,
     checkpoint_every: int | None = None,
+    on_rollout: RolloutHook | None = None,
+    stop: threading.Event | None = None,
 ) -> Path:
     """Train one run into ``run_dir``; continue it if it is an unfinished run of the same config.
 
@@ -162,6 +165,14 @@ def train(
         resume: ``run_dir`` must hold an unfinished run; it is continued.
         checkpoint_every: steps between periodic checkpoints (default: the value the run was
             started with, else :data:`CHECKPOINT_EVERY`).
+        on_rollout: called with each metrics row (``timesteps``, ``ep_r_env``, ``ep_r_pred``,
+            ``IF_h`` ..., see :mod:`forl_ma.runs.callbacks`) after the rollout's update, once
+            the row is written; raising :class:`~forl_ma.runs.callbacks.StopTraining` stops
+            the run cleanly.
+        stop: an event another thread may set to stop the run cleanly. A stopped run (hook or
+            event; also outside the main thread, where signals do not reach ``train``) is
+            saved at its last rollout boundary with status ``"stopped"`` (checkpoint and
+            ``model.zip`` loadable) and ``train`` returns; it is resumable like an interrupted run.
     Returns:
         the run folder.
     Raises:
@@ -177,10 +188,21 @@ def train(
     with signals_as_interrupt():
         folder = RunFolder.open(run_dir, config_dict, overwrite=overwrite, resume=resume)
         with folder:
-            return _train_in(folder, config, progress_bar, print_every_s, model, checkpoint_every)
+            return _train_in(
+                folder, config, progress_bar, print_every_s, model, checkpoint_every, on_rollout=on_rollout, stop=stop
+            )
 
 
-def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s, model, checkpoint_every) -> Path:
+def _train_in(
+    folder: RunFolder,
+    config: RunConfig,
+    progress_bar,
+    print_every_s,
+    model,
+    checkpoint_every,
+    on_rollout: RolloutHook | None = None,
+    stop: threading.Event | None = None,
+) -> Path:
     run_dir = folder.path
     th.set_num_threads(config.algo.torch_threads)
     if progress_bar is None:
@@ -218,7 +240,9 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
             else steps0 + config.timesteps
         )
         folder.update(target_timesteps=target, timesteps=steps0)
-        callback = ForecastMetricsCallback(run_dir, None if progress_bar else print_every_s, target)
+        callback = ForecastMetricsCallback(
+            run_dir, None if progress_bar else print_every_s, target, on_rollout=on_rollout, stop=stop
+        )
         if resumed_from is not None:
             callback.continue_from(resumed_from.state["extra"].get("metrics_rows", []))
             write_csv_atomic(run_dir / "metrics.csv", callback.rows)
@@ -233,11 +257,12 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
                     tb_log_name="run",
                     reset_num_timesteps=steps0 == 0,
                 )
-            state = "completed"
+            # SB3's learn returns early only when a callback asked it to (the hook or the event)
+            state = "stopped" if callback.stop_requested and model.num_timesteps < target else "completed"
         except KeyboardInterrupt:
             state = "interrupted"
         with signals_deferred():
-            if state == "interrupted" and checkpoints.last is not None:
+            if state in ("interrupted", "stopped") and checkpoints.last is not None:
                 snapshot = checkpoints.last  # the last rollout boundary: weights, optimizer and counters agree
                 restore(model, snapshot)
             else:
