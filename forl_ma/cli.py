@@ -6,6 +6,7 @@
     forl-ma evaluate runs/ll_forl --episodes 20
     forl-ma demo
     forl-ma check pettingzoo.sisl.pursuit_v6      # PettingZoo API tests + FoRL invariants; exit 1 on a failure
+    forl-ma sweep sweep.toml --out sweeps/ll     # resumable trials (grid/random), table + frontier plots
 
 The training flags are generated from the config dataclasses (:mod:`forl_ma.runs.cli_options`):
 every field of :class:`~forl_ma.envs.spec.EnvSpec`, :class:`~forl_ma.forl.spec.ForecastSpec`,
@@ -34,6 +35,7 @@ from forl_ma.runs.config import ALGOS, FINETUNE_OVERRIDES, METHODS, AlgoSpec, Ru
 from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.runs.run_folder import status
 from forl_ma.runs.training import CHECKPOINT_EVERY, finetune, load_run, resume, train
+from forl_ma.sweeps.cli import add_sweep_parser, run_sweep_command
 from forl_ma.testing.check import add_check_parser, run_check
 from forl_ma.utils import write_json_atomic
 from forl_ma.utils.cli_args import json_object
@@ -234,6 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run", help="run folder made by `forl-ma train`")
     add_probe_parser(sub, parents=[common])
     add_check_parser(sub, parents=[common])
+    add_sweep_parser(sub, parents=[common])
     return parser
 
 
@@ -249,6 +252,7 @@ def main(argv: list[str] | None = None) -> int:
         "probe": run_probe,
         "check": run_check,
         "status": cmd_status,
+        "sweep": run_sweep_command,
     }
     try:
         return handlers[a.command](a)
