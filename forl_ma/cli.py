@@ -231,7 +231,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="also read SB3 .zip models (unpickling runs code: only your own files)",
     )
     p = sub.add_parser(
-        "status", parents=[common], help="running, finished, interrupted, failed or dead: what became of a run folder"
+        "status",
+        parents=[common],
+        help="running, finished, interrupted, stopped, failed or dead: what became of a run folder",
     )
     p.add_argument("run", help="run folder made by `forl-ma train`")
     add_probe_parser(sub, parents=[common])

@@ -41,7 +41,8 @@ def run_sweep(
     Args:
         spec: the sweep.
         out: the sweep folder (created; an existing one is continued).
-        jobs: local engine: CPUs to fill (default: all cores); Ray: ignored (Ray's CPUs count).
+        jobs: CPUs to fill (default: all cores): the local engine's, or those of a Ray started
+            here (``ray="local"``); a running cluster's own CPUs count otherwise.
         ray: None for the local engine; ``"local"`` (a Ray instance started here), ``"auto"``
             (the running cluster) or a cluster address for Ray Tune.
         log: where progress lines go.
@@ -59,7 +60,7 @@ def run_sweep(
     if ray is None:
         outcome = run_local(out, trials, jobs=jobs, log=log)
     else:
-        outcome = run_tune(out, trials, address=ray, log=log)
+        outcome = run_tune(out, trials, address=ray, log=log, num_cpus=jobs)
     rows, summary, plots = write_results(out, trials)
     params = list(dict.fromkeys(k for t in trials for k in t.params))
     if summary:
