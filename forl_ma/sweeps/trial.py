@@ -12,6 +12,7 @@ The score is the trained policy's: :func:`~forl_ma.runs.evaluation.evaluate_poli
 final checkpoint (deterministic by default, seeds ``evaluation.seed + i``), not the training
 rows, which describe the policy before each update.
 
+``run/eval.json`` holds the evaluation as ``forl-ma evaluate`` writes it.
 ``python -m forl_ma.sweeps.trial TRIAL_DIR`` runs one trial (what the local engine starts).
 """
 
@@ -137,6 +138,8 @@ def run_trial(
     t0 = time.time()
     config, model = load_run(run)
     evaluation = evaluate_policy(model, config.env, **trial["evaluation"])
+    # the run's final evaluation row, where `forl-ma evaluate` puts it
+    write_json_atomic(run / "eval.json", {"run": str(run), "config": config.to_dict(), **evaluation})
     record = read_json(run / "run.json") or {}
     result = {
         "id": trial["id"],
