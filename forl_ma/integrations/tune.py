@@ -11,8 +11,9 @@ trial of a sweep as one Tune trial of :class:`FoRLTrainable`:
   row, see :mod:`forl_ma.runs.callbacks`), so schedulers (ASHA on ``ep_r_env``) and stoppers
   act while it trains; the last result is the trained policy's evaluation (``r_env_mean``,
   ``IF_h``) with ``done``;
-* Tune checkpoints hold the run folder's latest checkpoint, so a trial whose run folder is
-  gone (another node) restarts from it; the run folder's own resume does the rest;
+* Tune checkpoints hold the run folder's latest checkpoint (a Tune checkpoint is requested
+  whenever the run writes a new one, and at the end), so a trial whose run folder is gone
+  (another node) restarts from it; the run folder's own resume does the rest;
 * CPUs per trial are declared (:func:`~forl_ma.sweeps.trial.trial_cpus`: one per env worker
   process, so a SUMO trial runs one simulation per process);
 * a trial Tune stops (a stopper, a scheduler, the end of the experiment) sets ``train``'s stop
@@ -77,6 +78,7 @@ class TrialTrainable:
         self._results: queue.Queue = queue.Queue()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self._saved: str | None = None  # the run checkpoint the last Tune checkpoint holds
 
     def _run(self) -> None:
         try:
@@ -91,7 +93,9 @@ class TrialTrainable:
             self._thread.start()
         kind, value = self._results.get()
         if kind == "row":
-            return {**_numbers(value), "forl_trial": self._dir.name}
+            latest = latest_checkpoint(self._dir / RUN_DIR)
+            fresh = latest is not None and latest.name != self._saved  # a Tune checkpoint only then
+            return {**_numbers(value), "forl_trial": self._dir.name, "should_checkpoint": fresh}
         if kind == "error":
             raise value
         if value is None:  # stopped before its end (our own stop event)
@@ -105,9 +109,20 @@ class TrialTrainable:
             self._thread.join()
 
     def save_checkpoint(self, checkpoint_dir: str) -> None:
-        latest = latest_checkpoint(self._dir / RUN_DIR)
-        if latest is not None:
-            shutil.copytree(latest, Path(checkpoint_dir) / _CHECKPOINT_SUBDIR / latest.name, dirs_exist_ok=True)
+        """Copy the run folder's latest checkpoint (again when training replaced it meanwhile)."""
+        for _ in range(20):
+            latest = latest_checkpoint(self._dir / RUN_DIR)
+            if latest is None:
+                return
+            target = Path(checkpoint_dir) / _CHECKPOINT_SUBDIR
+            shutil.rmtree(target, ignore_errors=True)
+            try:
+                shutil.copytree(latest, target / latest.name)
+            except (shutil.Error, FileNotFoundError):
+                continue  # the training thread switched to a newer checkpoint while we copied
+            self._saved = latest.name
+            return
+        raise RuntimeError(f"could not copy a stable checkpoint of {self._dir / RUN_DIR}")
 
     def load_checkpoint(self, checkpoint: Any) -> None:
         """Rebuild the run folder from a Tune checkpoint when it is gone (else its own is newer)."""
@@ -134,7 +149,13 @@ class _ProgressLines:
     """One line per started, finished, stopped or failed Tune trial (a ``tune.Callback``'s methods)."""
 
     def __init__(self, labels: Mapping[str, str], log: Callable[[str], None]):
-        self.labels, self.log = labels, log
+        self.labels, self.log = dict(labels), log
+
+    def __getstate__(self) -> dict:  # Tune pickles its callbacks with the experiment state; ``log`` stays here
+        return {"labels": self.labels}
+
+    def __setstate__(self, state: dict) -> None:
+        self.labels, self.log = state["labels"], print
 
     def _name(self, trial) -> str:
         tid = Path(trial.config["trial"]["dir"]).name
@@ -214,7 +235,7 @@ def run_tune(
             stop=stop,
             verbose=0,
             callbacks=[type("ProgressLines", (_ProgressLines, tune.Callback), {})({t.id: t.label for t in todo}, log)],
-            checkpoint_config=tune.CheckpointConfig(checkpoint_frequency=1, num_to_keep=1),
+            checkpoint_config=tune.CheckpointConfig(num_to_keep=1, checkpoint_at_end=True),
         ),
     )
     grid = tuner.fit()
