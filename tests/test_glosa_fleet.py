@@ -171,7 +171,7 @@ def test_wrong_forecasts_counted_and_release_mode_releases():
 def test_publishers_announce_what_the_light_shows(kind):
     env = make_env()
     try:
-        system = attach_glosa(env, {"publishers": {"A0": kind}})
+        system = attach_glosa(env, {"publishers": {"A0": kind}, "advisory": "paper"})  # paper: acts on 3 s
         run_fixed_time(env)
         pub = system.publishers["A0"]
         assert pub.published == SECONDS // 3

@@ -32,8 +32,9 @@ from forl_ma.runs.rollout import as_policies, rollout
 
 #: the light of ``intersection_v0``
 TLS = "A0"
-#: GLOSA settings of the table: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s
-GLOSA_DEFAULTS = dict(penetration=1.0, range_m=250.0, v_min=5.0, a_max=2.0, horizon_s=60.0)
+#: GLOSA settings of the table: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s,
+#: the paper's Algorithm 1 (pinned: the shipped demo table is made with it)
+GLOSA_DEFAULTS = dict(penetration=1.0, range_m=250.0, v_min=5.0, a_max=2.0, horizon_s=60.0, advisory="paper")
 
 #: SB3 settings of the table's trained agents (``benchmarks/glosa.py``, the shipped demo checkpoints)
 TRAIN_ALGO_KWARGS = dict(n_steps=512, batch_size=128, n_epochs=5, gamma=0.99, learning_rate=3e-4)

@@ -14,8 +14,33 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from forl_ma.channels import ConfidenceFilter, DeliveryStage, HorizonCap, Latency, Loss
+from forl_ma.glosa.queue_advisory import ADVISORY_FLAGS
 
-__all__ = ["GlosaConfig", "PUBLISHER_KINDS", "ON_WRONG"]
+__all__ = ["GlosaConfig", "PUBLISHER_KINDS", "ON_WRONG", "ADVISORY_COMPONENTS", "ADVISORY_VARIANTS", "DEFAULT_ADVISORY"]
+
+#: The choices an advisory variant is made of: the flags of
+#: :func:`forl_ma.glosa.queue_advisory.queue_aware_advisory` and two of the fleet:
+#:
+#: - ``"approach_range"``: a vehicle is advised only once it has driven ``insertion_clear_m``
+#:   past where the fleet first saw it (never at insertion: a vehicle slowed on its
+#:   insertion lane blocks the next insertion), so the range is clipped to the approach;
+#: - ``"hysteresis"``: a commanded speed is changed only when the new advice differs by at
+#:   least ``hysteresis_mps``, and a vehicle not under advice is advised only below
+#:   v_max − ``hysteresis_mps`` (no flicker between advice and release);
+#: - ``"speed_up"``: a vehicle that misses the green showing now at its allowed speed but
+#:   catches it with speed factor 1.1 gets that factor until it passes the light (SUMO's
+#:   ``device.glosa.max-speedfactor``).
+ADVISORY_COMPONENTS = ADVISORY_FLAGS + ("approach_range", "hysteresis", "speed_up")
+#: Named variants: ``"paper"`` is Algorithm 1 as published (paper appendix A.2.1);
+#: ``"queue_aware"`` has the components that helped when measured alone and together
+#: (``docs/glosa.md``); ``full_speed_arrival``, ``feasible_only`` and ``hysteresis`` did not
+#: and stay available for ablations.
+ADVISORY_VARIANTS: dict[str, tuple[str, ...]] = {
+    "paper": (),
+    "queue_aware": ("earliest_arrival", "release_on_green", "queue", "known_green", "approach_range", "speed_up"),
+}
+#: The library's default variant (chosen on the benchmark of ``docs/glosa.md``).
+DEFAULT_ADVISORY = "queue_aware"
 
 #: What a light publishes (see :mod:`forl_ma.glosa.publishers`):
 #:
@@ -50,8 +75,16 @@ class GlosaConfig:
         penetration: share of vehicles equipped with GLOSA, in [0, 1]; drawn per vehicle at
             its departure from a generator seeded with ``seed + episode``.
         seed: seed of the equipped-vehicle draw (and of the channel's loss stage).
+        advisory: the advisory: a name of :data:`ADVISORY_VARIANTS` (``"paper"``: Algorithm
+            1; ``"queue_aware"``, the default) or a list of :data:`ADVISORY_COMPONENTS` (an
+            ablation: ``[]`` is the paper's, ``["queue"]`` the paper's plus queue awareness).
         range_m: activation range [m]: only equipped vehicles whose next light is at most
-            this far (SUMO ``getNextTLS`` distance to the stop line) are advised.
+            this far (SUMO ``getNextTLS`` distance to the stop line) are advised; None: no
+            fixed range (what the approach allows: with ``"approach_range"`` from
+            ``insertion_clear_m`` past a vehicle's insertion, within ``horizon_s``).
+        insertion_clear_m: with ``"approach_range"``: distance [m] a vehicle drives past
+            where the fleet first saw it before it is advised.
+        hysteresis_mps: with ``"hysteresis"``: smallest change of advice [m/s] acted on.
         v_min: lowest advised speed [m/s] when slowing for the next green.
         v_max: highest advised speed [m/s]; None → the vehicle's allowed speed on its lane
             (lane limit × its speed factor).
@@ -79,7 +112,10 @@ class GlosaConfig:
 
     penetration: float = 1.0
     seed: int = 0
-    range_m: float = 250.0
+    advisory: Any = DEFAULT_ADVISORY
+    range_m: float | None = None
+    insertion_clear_m: float = 30.0
+    hysteresis_mps: float = 0.5
     v_min: float = 5.0
     v_max: float | None = None
     a_max: float = 2.0
@@ -114,7 +150,25 @@ class GlosaConfig:
             setattr(self, name, x)
 
         num("penetration", 0.0, 1.0)
-        num("range_m", 0.0, strict=True)
+        if self.range_m is not None:
+            num("range_m", 0.0, strict=True)
+        num("insertion_clear_m", 0.0)
+        num("hysteresis_mps", 0.0)
+        if isinstance(self.advisory, str):
+            if self.advisory not in ADVISORY_VARIANTS:
+                raise ValueError(
+                    f"GlosaConfig.advisory must be one of {sorted(ADVISORY_VARIANTS)} or a list of "
+                    f"{ADVISORY_COMPONENTS}, got {self.advisory!r}"
+                )
+        elif isinstance(self.advisory, (list, tuple, set, frozenset)):
+            bad = [c for c in self.advisory if c not in ADVISORY_COMPONENTS]
+            if bad:
+                raise ValueError(f"GlosaConfig.advisory: unknown components {bad}; known: {ADVISORY_COMPONENTS}")
+            self.advisory = [c for c in ADVISORY_COMPONENTS if c in set(self.advisory)]
+        else:
+            raise TypeError(
+                f"GlosaConfig.advisory must be a variant name or a list of components, got {self.advisory!r}"
+            )
         num("v_min", 0.0)
         if self.v_max is not None:
             num("v_max", 0.0, strict=True)
@@ -188,6 +242,13 @@ class GlosaConfig:
         if self.confidence_tau is not None:
             stages.append(ConfidenceFilter(self.confidence_tau))
         return stages
+
+    @property
+    def components(self) -> frozenset[str]:
+        """The advisory components in force (:data:`ADVISORY_COMPONENTS`)."""
+        if isinstance(self.advisory, str):
+            return frozenset(ADVISORY_VARIANTS[self.advisory])
+        return frozenset(self.advisory)
 
     def publisher_kind(self, tls_id: str) -> str:
         return self.publishers.get(tls_id, self.default_publisher)

@@ -37,6 +37,14 @@ from traci import constants as tc
 from forl_ma.glosa.advisory import advisory_unchecked
 from forl_ma.glosa.config import GlosaConfig
 from forl_ma.glosa.publishers import SumoProgramPlan
+from forl_ma.glosa.queue_advisory import (
+    ADVISORY_FLAGS,
+    QUEUE_HEADWAY_S,
+    QUEUE_STARTUP_S,
+    catches_green_faster,
+    passable_timeline,
+    queue_aware_advisory,
+)
 from forl_ma.glosa.signal_view import SignalView
 from forl_ma.glosa.spat import SignalProgram, SpatTimeline, state_green
 
@@ -44,7 +52,11 @@ __all__ = ["GlosaFleet", "RECEIVER_ID"]
 
 #: Receiver id of the fleet on the channel.
 RECEIVER_ID = "glosa_fleet"
+#: with the ``"speed_up"`` component: the speed factor a vehicle gets to catch the green
+#: showing now (SUMO's ``device.glosa.max-speedfactor`` default)
+MAX_SPEED_FACTOR = 1.1
 _VARS = (tc.VAR_SPEED, tc.VAR_ALLOWED_SPEED)
+_QUEUE_VARS = _VARS + (tc.VAR_LANE_ID,)
 
 
 class GlosaFleet:
@@ -82,6 +94,11 @@ class GlosaFleet:
         if self.views:
             channel.subscribe(receiver, senders=list(self.views))
         self._light_set = frozenset(self.lights)
+        self._components = config.components
+        self._flags = {name: name in self._components for name in ADVISORY_FLAGS}
+        self._paper = not any(self._flags.values())
+        self._flags["queue"] = False  # the fleet applies the queue (cached per link and second)
+        self._vars = _QUEUE_VARS if "queue" in self._components else _VARS
         self.reset(0)
 
     # ------------------------------------------------------------ episode
@@ -94,6 +111,9 @@ class GlosaFleet:
         self.equipped: dict[str, bool] = {}
         self._active: dict[str, None] = {}  # equipped and still in the network (ordered: deterministic)
         self._controlled: dict[str, float] = {}  # vehicle id → last commanded speed [m/s]
+        self._first_seen: dict[str, tuple[str, float]] = {}  # vehicle id → (light, distance [m]) first seen
+        self._boosted: dict[str, tuple[str, float]] = {}  # vehicle id → (light, original speed factor)
+        self._speed_factor: dict[str, float] = {}  # vehicle id → its own speed factor (read once)
         self._green_hist: dict[str, dict[float, int]] = {tls: {} for tls in self.views}
         self._wrong: dict[str, Any] = {}  # tls → message found wrong (on_wrong="release")
         self._prev_now: dict[str, tuple[float, np.ndarray]] = {}  # tls → (time, links[:, 0])
@@ -117,6 +137,7 @@ class GlosaFleet:
             "departed": 0,
             "messages": 0,
             "delivered_steps": 0,
+            "sped_up": 0,
         }
         if now is not None:
             self._note_greens(float(now))
@@ -181,6 +202,9 @@ class GlosaFleet:
         for vid in conn.simulation.getArrivedIDList():
             self._active.pop(vid, None)
             self._controlled.pop(vid, None)
+            self._first_seen.pop(vid, None)
+            self._boosted.pop(vid, None)
+            self._speed_factor.pop(vid, None)
         p = cfg.penetration
         for vid in conn.simulation.getDepartedIDList():
             eq = bool(self._rng.random() < p)
@@ -188,15 +212,26 @@ class GlosaFleet:
             self.stats["departed"] += 1
             if eq:
                 self.stats["equipped"] += 1
-                vehicle.subscribe(vid, _VARS)
+                vehicle.subscribe(vid, self._vars)
                 self._active[vid] = None
         self._note_greens(now)
         if not self._active:
             return
         timelines = self._timelines(conn, now)
         results = vehicle.getAllSubscriptionResults()
-        rng_m, v_min, a_max, horizon, decel = cfg.range_m, cfg.v_min, cfg.a_max, cfg.horizon_s, cfg.decel_s2
+        rng_m = math.inf if cfg.range_m is None else cfg.range_m
+        v_min, a_max, horizon, decel = cfg.v_min, cfg.a_max, cfg.horizon_s, cfg.decel_s2
+        comp = self._components
+        use_paper = self._paper
+        flags = self._flags
+        clear_m = cfg.insertion_clear_m if "approach_range" in comp else None
+        hyst = cfg.hysteresis_mps if "hysteresis" in comp else 0.0
+        use_queue = "queue" in comp
+        speed_up = "speed_up" in comp
+        passables: dict[tuple, list] = {}  # (tls, link, ahead, halting) → passable seconds
+        lanes_now: dict[str, tuple] = {}  # lane → (vehicle ids, halting), once per second
         links: dict[tuple[str, int], list] = {}  # (tls, link) → timeline as a list, once per second
+        first_seen = self._first_seen
         for vid in self._active:
             res = results.get(vid)
             if res is None:  # teleporting or just gone
@@ -204,8 +239,20 @@ class GlosaFleet:
             nxt = vehicle.getNextTLS(vid)
             if not nxt:
                 self._release(vehicle, vid)
+                if vid in self._boosted:
+                    self._unboost(vehicle, vid)
                 continue
             tls, idx, dist, _state = nxt[0]
+            if clear_m is not None:
+                seen = first_seen.get(vid)
+                if seen is None or seen[0] != tls:
+                    first_seen[vid] = seen = (tls, dist)
+                if dist > seen[1] - clear_m:
+                    self._release(vehicle, vid)
+                    continue
+            boost = self._boosted.get(vid)
+            if boost is not None and boost[0] != tls:  # passed the light it was sped up for
+                self._unboost(vehicle, vid)
             tl = timelines.get(tls) if tls in self._light_set else None
             if tl is None or dist > rng_m or tl.horizon == 0 or idx >= tl.n_links:
                 self._release(vehicle, vid)
@@ -219,19 +266,89 @@ class GlosaFleet:
             link_tl = links.get(key)
             if link_tl is None:
                 link_tl = links[key] = tl.links[idx].tolist()
-            target = advisory_unchecked(
-                max(0.0, v),
-                max(0.0, float(dist)),
-                link_tl,
-                v_min=min(v_min, vmax),
-                v_max=vmax,
-                a_max=a_max,
-                horizon=horizon,
-            )
-            if target >= vmax - 1e-6:
+            v = max(0.0, v)
+            dist = max(0.0, float(dist))
+            vlow = min(v_min, vmax)
+            if use_paper and not speed_up:
+                target = advisory_unchecked(v, dist, link_tl, v_min=vlow, v_max=vmax, a_max=a_max, horizon=horizon)
+            else:
+                ahead = halting = 0
+                if use_queue:
+                    lane = self._link_lane(tls, idx, tl)
+                    if lane is not None:
+                        info = lanes_now.get(lane)
+                        if info is None:
+                            info = lanes_now[lane] = (
+                                conn.lane.getLastStepVehicleIDs(lane),
+                                conn.lane.getLastStepHaltingNumber(lane),
+                            )
+                        ids, halting = info
+                        if res[tc.VAR_LANE_ID] == lane:
+                            # SUMO lists a lane's vehicles from its start to its end
+                            try:
+                                ahead = len(ids) - 1 - ids.index(vid)
+                            except ValueError:
+                                ahead = 0
+                        else:
+                            ahead = len(ids)
+                        halting = min(halting, ahead)
+                passable = link_tl
+                if use_queue and (ahead or halting):
+                    pkey = (tls, idx, ahead, halting)
+                    passable = passables.get(pkey)
+                    if passable is None:
+                        passable = passables[pkey] = passable_timeline(
+                            link_tl, ahead, halting, QUEUE_HEADWAY_S, QUEUE_STARTUP_S
+                        )
+                if speed_up:
+                    if vid in self._boosted:
+                        if passable and passable[0] == 1:
+                            self._release(vehicle, vid)
+                            continue  # keep the raised speed factor through this green
+                        self._unboost(vehicle, vid)
+                    elif passable and passable[0] == 1:
+                        sf = self._speed_factor.get(vid)
+                        if sf is None:
+                            sf = self._speed_factor[vid] = vehicle.getSpeedFactor(vid)
+                        if sf < MAX_SPEED_FACTOR and catches_green_faster(
+                            v, dist, passable, v_max=vmax, v_fast=vmax * MAX_SPEED_FACTOR / sf, a_max=a_max
+                        ):
+                            self._release(vehicle, vid)
+                            vehicle.setSpeedFactor(vid, MAX_SPEED_FACTOR)
+                            self._boosted[vid] = (tls, sf)
+                            self.stats["sped_up"] += 1
+                            continue
+                target = queue_aware_advisory(
+                    v,
+                    dist,
+                    passable,
+                    v_min=vlow,
+                    v_max=vmax,
+                    a_max=a_max,
+                    horizon=horizon,
+                    queue_ahead=ahead,
+                    queue_halting=halting,
+                    **flags,  # queue=False: ``passable`` already holds the queue
+                )
+            old = self._controlled.get(vid)
+            if target >= vmax - 1e-6 or (old is None and target >= vmax - hyst):
                 self._release(vehicle, vid)
                 continue
             cmd = max(target, v - decel)
+            if old is not None and abs(cmd - old) < hyst:
+                self.stats["advised_vehicle_s"] += 1
+                continue  # SUMO keeps the last setSpeed
             vehicle.setSpeed(vid, cmd)
             self._controlled[vid] = cmd
             self.stats["advised_vehicle_s"] += 1
+
+    def _unboost(self, vehicle, vid: str) -> None:
+        _tls, sf = self._boosted.pop(vid)
+        try:
+            vehicle.setSpeedFactor(vid, sf)
+        except Exception:  # the vehicle left in this very second
+            pass
+
+    def _link_lane(self, tls: str, idx: int, tl: SpatTimeline) -> str | None:
+        lanes = tl.link_lanes if tl.link_lanes is not None else self.signals[tls].link_lanes
+        return lanes[idx] if lanes is not None and idx < len(lanes) else None
