@@ -118,6 +118,7 @@ def episode(net: str, base: dict, mode: str, penetration: float, seed: int, seco
         env.close()
     row = {"net": net, "mode": mode, "penetration": 0.0 if mode == "none" else penetration, "seed": seed}
     row.update({k: float(m[k]) for k in METRICS})
+    row["co2_g_per_vehicle"] = 1000.0 * row["total_co2_kg"] / row["vehicles"] if row["vehicles"] else float("nan")
     row["sim_s_per_wall_s"] = seconds / wall
     row["advised_vehicle_s"] = float(stats.get("advised_vehicle_s", 0))
     return row
@@ -131,11 +132,11 @@ def summarise(rows: list[dict]) -> list[dict]:
     for net, mode, pen in keys:
         rs = [r for r in rows if (r["net"], r["mode"], r["penetration"]) == (net, mode, pen)]
         line = {"net": net, "mode": mode, "penetration": pen, "n": len(rs)}
-        for k in METRICS + ("sim_s_per_wall_s",):
-            vals = np.array([r[k] for r in rs], dtype=float)
+        for k in METRICS + ("co2_g_per_vehicle", "sim_s_per_wall_s"):
+            vals = np.array([float(r[k]) for r in rs], dtype=float)
             line[k], line[k + "_std"] = float(np.mean(vals)), float(np.std(vals))
         none = [r for r in rows if r["net"] == net and r["mode"] == "none"]
-        line["speed_vs_none"] = line["sim_s_per_wall_s"] / float(np.mean([r["sim_s_per_wall_s"] for r in none]))
+        line["speed_vs_none"] = line["sim_s_per_wall_s"] / float(np.mean([float(r["sim_s_per_wall_s"]) for r in none]))
         table.append(line)
     return table
 
@@ -148,13 +149,17 @@ def _cell(t: dict):
 
 
 def markdown(table: list[dict]) -> str:
-    head = "| net | mode | pen. | waiting [s] | stops/veh | CO2 [kg] | travel [s] | inserted | speed vs none |"
-    lines = [head, "|" + "---|" * 9]
+    head = (
+        "| net | mode | pen. | waiting [s] | stops/veh | CO2 [kg] | CO2 [g/veh] | travel [s] | inserted "
+        "| speed vs none |"
+    )
+    lines = [head, "|" + "---|" * 10]
     for t in table:
         f = _cell(t)
         lines.append(
             f"| {t['net']} | {t['mode']} | {t['penetration']:g} | {f('mean_waiting_time_s', 1)} | "
-            f"{f('stops_per_vehicle', 3)} | {f('total_co2_kg', 1)} | {f('mean_travel_time_s', 1)} | "
+            f"{f('stops_per_vehicle', 3)} | {f('total_co2_kg', 1)} | {f('co2_g_per_vehicle', 0)} | "
+            f"{f('mean_travel_time_s', 1)} | "
             f"{f('vehicles', 0)} | {t['speed_vs_none']:.2f} |"
         )
     return "\n".join(lines)
@@ -225,6 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", default="0,1,2")
     p.add_argument("--seconds", type=int, default=900, help="simulated seconds per episode")
     p.add_argument("--out", default="results/glosa_networks")
+    p.add_argument("--from-csv", default=None, help="summarise an episodes.csv of an earlier run instead of running")
     a = p.parse_args(argv)
     nets = networks()
     if a.nets:
@@ -243,6 +249,17 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
     t_start = time.time()
+    if a.from_csv:
+        import csv
+
+        with open(a.from_csv, newline="") as fh:
+            rows = [
+                {k: (v if k in ("net", "mode") else float(v)) for k, v in r.items()} | {"seed": int(float(r["seed"]))}
+                for r in csv.DictReader(fh)
+            ]
+        for r in rows:
+            r.setdefault("co2_g_per_vehicle", 1000.0 * r["total_co2_kg"] / r["vehicles"] if r["vehicles"] else np.nan)
+        nets = {}
     for net, base in nets.items():
         for seed in seeds:
             for pen in pens:

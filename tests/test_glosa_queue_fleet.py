@@ -85,3 +85,39 @@ def test_queue_aware_variant_has_fewer_stops_than_the_papers():
     paper, _ = run(GlosaConfig(advisory="paper", range_m=250.0))
     new, _ = run(GlosaConfig(advisory="queue_aware"))
     assert new["stops_per_vehicle"] < paper["stops_per_vehicle"]
+
+
+def test_a_fixed_time_controller_light_announces_its_plan_by_default():
+    import numpy as np
+
+    from forl_ma.envs.tsc.controllers import FixedTimeController
+
+    for driver in ("fixed", "random"):
+        env = intersection_v0.parallel_env(seed=0, episode_seconds=SECONDS)
+        try:
+            system = attach_glosa(env, GlosaConfig())
+            ctrl, rng = FixedTimeController(env.signals["A0"]), np.random.default_rng(0)
+            horizons = []
+            system.channel.publish = _spy(system.channel.publish, horizons)
+            _, infos = env.reset()
+            while env.agents:
+                n = env.action_space("A0").n
+                act = ctrl.act(None, infos["A0"]) if driver == "fixed" else int(rng.integers(n))
+                _, _, _, _, infos = env.step({"A0": act})
+        finally:
+            env.close()
+        cycle = system.publishers["A0"].cycle_steps
+        if driver == "fixed":
+            # the current action until the light has followed the plan for a whole cycle, then the plan
+            assert set(horizons[:cycle]) == {1} and set(horizons[cycle:]) == {system.publishers["A0"].steps}
+            assert system.fleet.stats["wrong_forecast_s"] == 0 and system.fleet.stats["advised_vehicle_s"] > 0
+        else:
+            assert set(horizons) == {1}
+
+
+def _spy(publish, horizons):
+    def wrapped(message):
+        horizons.append(message.horizon)
+        return publish(message)
+
+    return wrapped

@@ -2,6 +2,10 @@
 
 - :func:`advisory` ``(speed [m/s], distance [m], timeline (T,) of 0/1 per second, *, v_min,
   v_max [m/s], a_max [m/s²], horizon [s]) -> float [m/s]``: Algorithm 1 as a pure function.
+- :func:`queue_aware_advisory` (:mod:`~forl_ma.glosa.queue_advisory`): the library's default
+  variant beside Algorithm 1 (queue-aware arrival, release on green, known greens only);
+  ``GlosaConfig(advisory="paper" | "queue_aware" | [components])`` picks one (see
+  ``docs/glosa.md``).
 - :func:`min_arrival_time`: earliest arrival [s] under the acceleration limit (the feasibility
   test of earlier greens).
 - :class:`GlosaConfig` (:mod:`~forl_ma.glosa.config`): penetration, range, v_min/v_max/a_max,
@@ -21,9 +25,17 @@ Timelines come from :mod:`forl_ma.glosa.spat`.
 
 from forl_ma.glosa.advisory import STOPPED_SPEED, advisory, min_arrival_time
 from forl_ma.glosa.attach import GROUPS, GlosaSystem, attach_glosa, glosa_channel
-from forl_ma.glosa.config import ON_WRONG, PUBLISHER_KINDS, GlosaConfig
+from forl_ma.glosa.config import (
+    ADVISORY_COMPONENTS,
+    ADVISORY_VARIANTS,
+    DEFAULT_ADVISORY,
+    ON_WRONG,
+    PUBLISHER_KINDS,
+    GlosaConfig,
+)
 from forl_ma.glosa.fleet import RECEIVER_ID, GlosaFleet
 from forl_ma.glosa.publishers import (
+    AutoPublisher,
     CurrentActionPublisher,
     FixedTimePublisher,
     Publisher,
@@ -31,10 +43,15 @@ from forl_ma.glosa.publishers import (
     SumoProgramPlan,
     last_decision_time,
 )
+from forl_ma.glosa.queue_advisory import queue_aware_advisory
 from forl_ma.glosa.trajectories import TrajectoryRecorder, approach_links, plot_time_space
 
 __all__ = [
     "advisory",
+    "queue_aware_advisory",
+    "ADVISORY_COMPONENTS",
+    "ADVISORY_VARIANTS",
+    "DEFAULT_ADVISORY",
     "min_arrival_time",
     "STOPPED_SPEED",
     "GlosaConfig",
@@ -50,6 +67,7 @@ __all__ = [
     "Publisher",
     "CurrentActionPublisher",
     "FixedTimePublisher",
+    "AutoPublisher",
     "SumoProgramPlan",
     "last_decision_time",
     "TrajectoryRecorder",

@@ -32,6 +32,7 @@ from forl_ma.envs.tsc.metrics import summarize
 from forl_ma.glosa.config import GlosaConfig
 from forl_ma.glosa.fleet import GlosaFleet
 from forl_ma.glosa.publishers import (
+    AutoPublisher,
     CurrentActionPublisher,
     FixedTimePublisher,
     Publisher,
@@ -89,8 +90,10 @@ class GlosaSystem:
                         f"(sumo_programs={{{tls!r}: 'static'|'actuated'}})"
                     )
                 self.plans[tls] = SumoProgramPlan(tls, external, ts.link_lanes)
-            elif kind in ("auto", "current"):
-                self.publishers[tls] = CurrentActionPublisher(tls, ts, auto=kind == "auto")
+            elif kind == "auto":
+                self.publishers[tls] = AutoPublisher(tls, ts, steps=cfg.plan_steps)
+            elif kind == "current":
+                self.publishers[tls] = CurrentActionPublisher(tls, ts)
             elif kind == "fixed_time":
                 self.publishers[tls] = FixedTimePublisher(tls, ts, steps=cfg.plan_steps)
         self.fleet = GlosaFleet(

@@ -46,6 +46,8 @@ DEFAULT_ADVISORY = "queue_aware"
 #:
 #: - ``"auto"``: a light SUMO runs itself (``sumo_programs``) → ``"program"``; otherwise
 #:   nothing when someone else (the FoRL wrapper) published for it at the current decision,
+#:   else its fixed-time plan once it has followed that plan for a whole cycle (a light
+#:   driven by ``FixedTimeController``: :class:`~forl_ma.glosa.publishers.AutoPublisher`),
 #:   else ``"current"``;
 #: - ``"current"``: the action in force (horizon 1 = one decision step, 3 s) — a PPO light;
 #: - ``"fixed_time"``: the upcoming plan of the network's fixed-time program on the decision

@@ -11,6 +11,9 @@ so (:data:`forl_ma.glosa.config.PUBLISHER_KINDS`).
   the newest ``message.time`` published (so ``"auto"`` publishers stay silent for lights the
   FoRL wrapper announces).
 - :class:`CurrentActionPublisher` (``"current"``): ``Forecast(tls, t_d, Δ, [green])``, L = 1.
+- :class:`AutoPublisher` (``"auto"``, a light the env drives): the fixed-time plan once the
+  light has followed it for a whole cycle (a ``FixedTimeController`` light), else the
+  current action.
 - :class:`FixedTimePublisher` (``"fixed_time"``): ``Forecast(tls, t_d, Δ, [g(t_d + kΔ) for k <
   K])`` with g = ``TrafficSignal.fixed_time_green`` — exactly what ``FixedTimeController``
   will choose, K = one cycle by default.
@@ -35,6 +38,7 @@ __all__ = [
     "Publisher",
     "CurrentActionPublisher",
     "FixedTimePublisher",
+    "AutoPublisher",
     "SumoProgramPlan",
     "last_decision_time",
 ]
@@ -127,6 +131,40 @@ class FixedTimePublisher(Publisher):
     def actions(self, env, t_d: float) -> list[int]:
         dt = self.signal.delta_t
         return [int(self.signal.fixed_time_green(t_d + k * dt)) for k in range(self.steps)]
+
+
+class AutoPublisher(FixedTimePublisher):
+    """``"auto"`` for a light the env drives (no one else announced it): its fixed-time plan
+    once the light has followed that plan (``TrafficSignal.fixed_time_green``) at every
+    decision for a whole cycle this episode — a light driven by ``FixedTimeController`` —
+    and its current action (L = 1, like :class:`CurrentActionPublisher`) otherwise. One
+    decision off the plan falls back to the current action until another whole cycle of
+    agreement."""
+
+    def __init__(self, tls_id: str, signal, steps: int | None = None):
+        super().__init__(tls_id, signal, steps=steps, auto=True)
+        cycle = sum(p.duration for p in signal.fixed_program)
+        self.cycle_steps = max(1, math.ceil(cycle / signal.delta_t - _EPS))
+        self._agree = 0
+
+    def reset(self) -> None:
+        super().reset()
+        self._agree = 0
+
+    def actions(self, env, t_d: float) -> list[int]:
+        green = int(self.signal.green)
+        self._agree = self._agree + 1 if green == int(self.signal.fixed_time_green(t_d)) else 0
+        if self._agree > self.cycle_steps:
+            return super().actions(env, t_d)
+        return [green]
+
+    def maybe_publish(self, env, channel: RecordingChannel, t_d: float) -> bool:
+        if self._last is not None and t_d <= self._last + _EPS:
+            return False
+        if channel.published_since(self.tls_id, t_d):  # the FoRL wrapper announces this light
+            self._last = t_d
+            return False
+        return super().maybe_publish(env, channel, t_d)
 
 
 class SumoProgramPlan:
