@@ -89,12 +89,19 @@ def row_env_spec(row: str, glosa: dict, *, episode_seconds: float, kappa: float 
             "--device.glosa.probability",
             "1",
             "--device.glosa.range",
-            str(glosa["range_m"]),
+            str(_range_m(glosa)),
             "--device.glosa.min-speed",
             str(glosa["v_min"]),
         ]
     forecast = ForecastSpec(horizon=HORIZON[base], kappa=kappa, beta=beta) if base not in (None, "ppo") else None
     return EnvSpec("intersection_v0", kwargs=kw, glosa=glosa if glosa_on else None, forecast=forecast)
+
+
+def _range_m(glosa: dict) -> float:
+    """The GLOSA range [m] for SUMO's device and the trajectory recorder: the config's, or
+    the table's 250 m where the config has no fixed range (``range_m=None``)."""
+    r = glosa.get("range_m")
+    return float(r) if r is not None else float(GLOSA_DEFAULTS["range_m"])
 
 
 class PlanPolicy(ProbePolicy):
@@ -162,7 +169,7 @@ def evaluate_row(
         policy = {TLS: PlanPolicy(raw, L) if base is not None else SumoRunsLight()}
     recorder = None
     if record:
-        recorder = raw.add_step_listener(TrajectoryRecorder(TLS, range_m=glosa["range_m"], glosa=system))
+        recorder = raw.add_step_listener(TrajectoryRecorder(TLS, range_m=_range_m(glosa), glosa=system))
     out = []
     try:
         forecast_stats, t0 = ForecastStats(), time.time()
