@@ -1,4 +1,12 @@
-"""The GLOSA fleet: equipped SUMO vehicles applying Algorithm 1 each simulated second.
+"""The GLOSA fleet: equipped SUMO vehicles applying the advisory each simulated second.
+
+The advisory is ``config.advisory``: the paper's Algorithm 1 (``"paper"``) or the
+queue-aware variant (``"queue_aware"``, the default; :mod:`forl_ma.glosa.queue_advisory`),
+or a list of components (:data:`forl_ma.glosa.config.ADVISORY_COMPONENTS`). The fleet adds
+the components that need SUMO: the queue ahead on the vehicle's link lane
+(``lane.getLastStepVehicleIDs`` / ``getLastStepHaltingNumber``, once per lane and second),
+no advice within ``insertion_clear_m`` of where a vehicle was first seen, hysteresis, and the
+speed factor 1.1 (``vehicle.setSpeedFactor``, restored after the light) for ``"speed_up"``.
 
 Every simulated second (:meth:`GlosaFleet.step`, called from the env's step listener):
 
@@ -10,7 +18,7 @@ Every simulated second (:meth:`GlosaFleet.step`, called from the env's step list
    :class:`~forl_ma.glosa.publishers.SumoProgramPlan` for a light SUMO runs);
 3. for each equipped vehicle whose next light (SUMO ``getNextTLS``: light, link index,
    distance to the stop line [m]) is an advised light within ``config.range_m``, the advisory
-   :func:`forl_ma.glosa.advisory` (Algorithm 1) gives a target speed v̂ from the vehicle's
+   (e.g. :func:`forl_ma.glosa.advisory`, Algorithm 1) gives a target speed v̂ from the vehicle's
    link timeline (``timeline.link(tlsIndex)``: (T,) int8, second 0 = [now, now + 1));
 4. v̂ below the vehicle's v_max is commanded with ``vehicle.setSpeed(vid, max(v̂, v −
    decel_s2·1 s))`` — SUMO's speed mode is left at its default (31: safe speed, acceleration
