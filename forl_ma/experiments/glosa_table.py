@@ -34,8 +34,9 @@ from forl_ma.runs.rollout import as_policies, rollout
 
 #: the light of ``intersection_v0``
 TLS = "A0"
-#: GLOSA settings of the table: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s
-GLOSA_DEFAULTS = dict(penetration=1.0, range_m=250.0, v_min=5.0, a_max=2.0, horizon_s=60.0)
+#: GLOSA settings of the table: penetration 1, range 250 m, v_min 5 m/s, a_max 2 m/s², T_act 60 s,
+#: the paper's Algorithm 1 (pinned: the shipped demo table is made with it)
+GLOSA_DEFAULTS = dict(penetration=1.0, range_m=250.0, v_min=5.0, a_max=2.0, horizon_s=60.0, advisory="paper")
 
 #: SB3 settings of the table's trained agents (``benchmarks/glosa.py``, the shipped demo checkpoints)
 TRAIN_ALGO_KWARGS = dict(n_steps=512, batch_size=128, n_epochs=5, gamma=0.99, learning_rate=3e-4)
@@ -90,12 +91,19 @@ def row_env_spec(row: str, glosa: dict, *, episode_seconds: float, kappa: float 
             "--device.glosa.probability",
             "1",
             "--device.glosa.range",
-            str(glosa["range_m"]),
+            str(_range_m(glosa)),
             "--device.glosa.min-speed",
             str(glosa["v_min"]),
         ]
     forecast = ForecastSpec(horizon=HORIZON[base], kappa=kappa, beta=beta) if base not in (None, "ppo") else None
     return EnvSpec("intersection_v0", kwargs=kw, glosa=glosa if glosa_on else None, forecast=forecast)
+
+
+def _range_m(glosa: dict) -> float:
+    """The GLOSA range [m] for SUMO's device and the trajectory recorder: the config's, or
+    the table's 250 m where the config has no fixed range (``range_m=None``)."""
+    r = glosa.get("range_m")
+    return float(r) if r is not None else float(GLOSA_DEFAULTS["range_m"])
 
 
 class PlanPolicy(ProbePolicy):
@@ -163,7 +171,7 @@ def evaluate_row(
         policy = {TLS: PlanPolicy(raw, L) if base is not None else SumoRunsLight()}
     recorder = None
     if record:
-        recorder = raw.add_step_listener(TrajectoryRecorder(TLS, range_m=glosa["range_m"], glosa=system))
+        recorder = raw.add_step_listener(TrajectoryRecorder(TLS, range_m=_range_m(glosa), glosa=system))
     out = []
     try:
         forecast_stats, t0 = ForecastStats(), time.time()
