@@ -1,361 +1,258 @@
-"""Simulated seconds per wall second of the traffic-signal envs (issue 3, item 6).
+"""Simulated seconds per wall second of the traffic env against SUMO's own cost and sumo-rl.
 
-Random actions, 3 s decisions, on sumo-rl's ``single-intersection`` network and routes:
+On four networks of the installed ``sumo-rl`` package (``single-intersection``, ``2x2grid``,
+RESCO ``grid4x4`` and RESCO ``cologne8`` from its ``begin`` second), 900 s episodes, 3 s
+decisions, 2 s yellow, 5 s min green, no teleports (sumo-rl's dynamics), masked random actions:
 
-- ``bare_static``   bare libsumo stepping the same simulation 1 s at a time, SUMO's own
-                    static program, nothing read (the floor the CEO quoted);
-- ``bare_random``   bare libsumo, 1 s steps, random green every 3 s with 2 s yellow and 5 s
-                    min green set by ``setRedYellowGreenState``, nothing read (the floor for
-                    the same *traffic* as the random-action envs: random switching makes
-                    longer queues, and SUMO itself slower);
-- ``bare_replay``   bare libsumo stepping *exactly* the simulation ``ours`` makes: the light
-                    states of an untimed ``ours`` episode (same seed, same random actions)
-                    replayed second by second (set only when they change), nothing read —
-                    the floor of our env on identical traffic;
-- ``ours``          ``tsc_v0`` with defaults (``co2="all"``: network CO2 every second) but
-                    yellow 2 s / min green 5 s / no teleports, to match sumo-rl's dynamics;
-- ``ours_no_co2``   the same with ``co2="none"`` (no emission model: like sumo-rl's default);
-- ``ours_lean``     ``co2="none", vehicle_records=False`` (no CO2, no tripinfo device: the same
-                    simulation work as sumo-rl, which computes neither);
-- ``sumo_rl``       ``sumo_rl.SumoEnvironment(single_agent=True, delta_time=3)`` as a new user
-                    gets it (TraCI); ``sumo_rl_libsumo`` the same with ``LIBSUMO_AS_TRACI=1``;
-- ``bare_replay_sumo_rl``  bare libsumo stepping *exactly* the simulation ``sumo_rl_libsumo``
-                    makes (its SUMO options, its light states second by second): sumo-rl's
-                    own floor, i.e. the most any env could reach on sumo-rl's traffic.
+- ``bare_replay``  bare libsumo stepping *exactly* the simulation ``ours`` makes: the light
+                   states of an untimed ``ours`` episode (same seed, same random actions)
+                   replayed second by second (set only when they change), nothing read — the
+                   physical floor of our env on identical traffic;
+- ``ours``         ``tsc_v0`` with its default measurements (``co2="all"``: network CO2 every
+                   second, ``vehicle_records=True``: trip records → the paper's metrics);
+- ``ours_lean``    ``co2="none", vehicle_records=False``;
+- ``sumo_rl``      ``sumo_rl.SumoEnvironment`` (multi-agent, ``delta_time=3``) on libsumo
+                   (``LIBSUMO_AS_TRACI=1``), ``action_space.sample()`` per light.
 
-Random actions: uniform over the allowed greens (``info["action_mask"]``) with Python's
-``random`` for our env, ``action_space.sample()`` for sumo-rl (which ignores a change that its
-min-green rule forbids) — the same switching rule (2 s yellow, 5 s min green, 3 s decisions).
+Every measurement runs in a fresh subprocess (libsumo: one simulation per process), timed
+inside it (no interpreter start, no SUMO load); the kinds are interleaved over ``--rounds``
+rounds and the ratios are paired within a round, then the median is reported (and the ratio
+of the best runs). For ``ours`` the benchmark also times every ``simulationStep`` call: the rest
+of the loop is the env's Python time, reported per light per decision.
 
-Every measurement runs in a fresh subprocess (libsumo: one simulation per process); the
-configurations are interleaved over ``--rounds`` rounds and the median is reported, with
-the two ratios ours / sumo_rl and bare / ours. Also ``grid_v0`` (4 lights, its own demand), two
-RESCO maps from sumo-rl's package through ``tsc_v0`` (``resco_cologne1``, ``resco_ingolstadt1``:
-their own routes from the ``begin`` of their ``.sumocfg``, the network's yellow, 3600 s)
-and the aggregate throughput of 1, 2 and 4 concurrent worker processes each running ``ours``:
-the sum of their in-loop rates (steady state) and simulated seconds over the wall time incl.
-interpreter start and SUMO load (bounded by the machine's cores).
+Worker scaling (``--workers``): the aggregate in-loop throughput of 1 and 2 concurrent
+``ParallelVecEnv(subprocess=True)`` copies of ``ours`` on single-intersection (each copy its own
+worker process, random actions from the parent, as in training), and of 1 and 2 independent
+processes running ``ours`` (what the machine's cores allow).
 
-sumo-rl is installed only for this benchmark, with ``pip install --no-deps --target``
-into ``--sumo-rl-dir`` (default ``~/.cache/forl_ma/sumo_rl``); it is never a dependency.
-
-Usage:  ``python benchmarks/tsc_throughput.py [--seconds 3600] [--rounds 7]`` (about 12 min here:
-sumo-rl on TraCI runs at ~80 sim-s per wall-s; ``--kinds`` without ``sumo_rl`` takes ~2 min).
-Writes ``results/tsc_throughput.json`` and ``.csv``.
+Usage: ``python benchmarks/tsc_throughput.py [--seconds 900] [--rounds 3] [--nets ...]``.
+Needs ``sumo-rl`` installed (``pip install sumo-rl==1.4.5``; used only here). Writes
+``results/tsc_throughput.json`` and ``.csv``. Run it with ``nice`` on a shared machine and
+state ``uptime`` beside its figures.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
+import random
 import statistics
 import subprocess
 import sys
 import time
 
-from forl_ma.envs.tsc.sumo_command import base_sumo_args
-
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_SRL_DIR = os.path.expanduser("~/.cache/forl_ma/sumo_rl")
-KINDS = (
-    "bare_static",
-    "bare_random",
-    "bare_replay",
-    "ours",
-    "ours_no_co2",
-    "ours_lean",
-    "sumo_rl",
-    "sumo_rl_libsumo",
-    "bare_replay_sumo_rl",
-    "grid_v0",
-    "resco_cologne1",
-    "resco_ingolstadt1",
-)
-GRID_SECONDS = 900  # grid_v0 under random actions jams (slow SUMO): a shorter run suffices
+sys.path.insert(0, ROOT)
+
+from forl_ma.envs.tsc.sumo_command import base_sumo_args  # noqa: E402
+
+KINDS = ("bare_replay", "ours", "ours_lean", "sumo_rl")
+NET_NAMES = ("single-intersection", "2x2grid", "grid4x4", "cologne8")
+#: sumo-rl's dynamics, used by every contender
+TIMINGS = dict(delta_t=3, yellow_time=2, min_green=5, time_to_teleport=-1)
+TARGET_BARE = 0.75  # ours >= 0.75 x bare replay
+TARGET_SUMO_RL = 1.5  # ours >= 1.5 x sumo-rl (multi-light nets)
+TARGET_FLAT = 1.2  # per-light Python time within 1.2 x single-intersection's
+TARGET_WORKERS = 1.7  # 2 workers >= 1.7 x the aggregate of 1
 
 
-def ensure_sumo_rl(target: str) -> str:
-    """Install sumo-rl (no dependencies; they are ours already) into ``target``."""
-    if not os.path.isdir(os.path.join(target, "sumo_rl")):
-        os.makedirs(target, exist_ok=True)
-        subprocess.run(
-            [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", target, "sumo-rl==1.4.5"],
-            check=True,
-        )
-    return target
+def sumo_rl_nets() -> str:
+    spec = importlib.util.find_spec("sumo_rl")
+    if spec is None or not spec.submodule_search_locations:
+        raise SystemExit("this benchmark needs sumo-rl: pip install sumo-rl==1.4.5")
+    return os.path.join(spec.submodule_search_locations[0], "nets")
 
 
-def nets(srl_dir: str) -> tuple[str, str]:
-    d = os.path.join(srl_dir, "sumo_rl", "nets", "single-intersection")
-    return os.path.join(d, "single-intersection.net.xml"), os.path.join(d, "single-intersection.rou.xml")
-
-
-# ----------------------------------------------------------------------------- workers
-def start_bare(libsumo, net: str, rou: str) -> None:
-    """The bare simulations' SUMO: the env's options (seed 0, no logs, no teleports)."""
-    libsumo.start(["sumo", *base_sumo_args(net, rou, seed=0, time_to_teleport=-1)])
-
-
-def run_bare(net: str, rou: str, seconds: int, random_control: bool) -> float:
-    import random
-
-    import libsumo
-
-    sys.path.insert(0, ROOT)
-    from forl_ma.envs.tsc.signal_rules import PhaseClock, is_green_phase  # the env's own rule
-
-    start_bare(libsumo, net, rou)
-    tls = libsumo.trafficlight.getIDList()[0]
-    logic = libsumo.trafficlight.getAllProgramLogics(tls)[0]
-    greens = [p.state for p in logic.phases if is_green_phase(p.state)]
-    clock = PhaseClock(greens, yellow=2, all_red=0, green=0)
-    rng = random.Random(0)
-    since = 0  # seconds the green has been shown (negative during the yellow)
-    t0 = time.perf_counter()
-    for t in range(seconds):
-        if random_control:
-            if t % 3 == 0 and not clock.in_transition and since >= 5:
-                started = clock.decide(rng.randrange(len(greens)))
-                if started:
-                    since = -int(started)
-            libsumo.trafficlight.setRedYellowGreenState(tls, clock.tick())
-            since += 1
-        libsumo.simulationStep(t + 1)
-    el = time.perf_counter() - t0
-    libsumo.close()
-    return seconds / el
-
-
-def record_signal_states(net: str, rou: str, seconds: int) -> list[str]:
-    """The light's state in every simulated second of ``run_ours``'s episode (untimed): the
-    same seed and random actions, so ``bare_replay`` steps exactly the same traffic."""
-    states: list[str] = []
-    run_ours(
-        net,
-        rou,
-        seconds,
-        "none",
-        records=False,
-        listener=lambda env: states.append(env.conn.trafficlight.getRedYellowGreenState(env.agents[0])),
-    )
-    return states
-
-
-def replay(api, states: list[str]) -> float:
-    """Step the started simulation ``api`` (libsumo, or traci as libsumo) one second at a time,
-    setting the light's recorded state only when it changes; nothing read. Sim-s per wall-s."""
-    tls = api.trafficlight.getIDList()[0]
-    shown = None
-    t0 = time.perf_counter()
-    for t, state in enumerate(states):
-        if state != shown:
-            shown = state
-            api.trafficlight.setRedYellowGreenState(tls, shown)
-        api.simulationStep(t + 1)
-    el = time.perf_counter() - t0
-    api.close()
-    return len(states) / el
-
-
-def run_bare_replay(net: str, rou: str, seconds: int) -> float:
-    """Bare libsumo stepping the simulation our env makes: the recorded signal states."""
-    import libsumo
-
-    states = record_signal_states(net, rou, seconds)
-    start_bare(libsumo, net, rou)
-    return replay(libsumo, states)
-
-
-def resco_files(srl_dir: str, name: str) -> tuple[str, str, int]:
-    """(net, routes, begin [s]) of a RESCO map shipped in sumo-rl's package (``nets/RESCO``)."""
+def net_files(name: str) -> tuple[str, str, int]:
+    """(net, routes, begin [s]) of one of :data:`NET_NAMES` in sumo-rl's package."""
+    d = sumo_rl_nets()
+    if name == "single-intersection":
+        f = os.path.join(d, "single-intersection", "single-intersection")
+        return f + ".net.xml", f + ".rou.xml", 0
+    if name == "2x2grid":
+        return os.path.join(d, "2x2grid", "2x2.net.xml"), os.path.join(d, "2x2grid", "2x2.rou.xml"), 0
     import xml.etree.ElementTree as ET
 
-    d = os.path.join(srl_dir, "sumo_rl", "nets", "RESCO", name)
-    begin = ET.parse(os.path.join(d, f"{name}.sumocfg")).getroot().find("time/begin").get("value")
-    return os.path.join(d, f"{name}.net.xml"), os.path.join(d, f"{name}.rou.xml"), int(float(begin))
+    r = os.path.join(d, "RESCO", name)
+    cfg = ET.parse(os.path.join(r, f"{name}.sumocfg")).getroot()
+    route = cfg.find("input/route-files").get("value")
+    begin = int(float(cfg.find("time/begin").get("value")))
+    return os.path.join(r, f"{name}.net.xml"), os.path.join(r, route), begin
 
 
-def run_ours(
-    net: str,
-    rou: str,
-    seconds: int,
-    co2: str,
-    env_name: str = "tsc_v0",
-    records: bool = True,
-    listener=None,
-    begin: int = 0,
-) -> float:
-    import random
-
-    sys.path.insert(0, ROOT)
+# ----------------------------------------------------------------------------- contenders
+def make_ours(net: str, rou: str, begin: int, seconds: int, lean: bool):
     from forl_ma.envs import registry
 
-    if env_name == "tsc_v0" and begin:  # a RESCO map: its own timings (network yellow, no min green)
-        env = registry.make_parallel_env(
-            "tsc_v0",
-            net_file=net,
-            route_file=rou,
-            episode_seconds=seconds,
-            begin_seconds=begin,
-            co2=co2,
-            vehicle_records=records,
-        )
-    elif env_name == "tsc_v0":
-        env = registry.make_parallel_env(
-            "tsc_v0",
-            net_file=net,
-            route_file=rou,
-            episode_seconds=seconds,
-            yellow_time=2,
-            min_green=5,
-            time_to_teleport=-1,
-            co2=co2,
-            vehicle_records=records,
-        )
-    else:
-        env = registry.make_parallel_env(env_name, episode_seconds=seconds, co2=co2)
-    if listener is not None:
-        env.add_step_listener(listener)
+    extra = dict(co2="none", vehicle_records=False) if lean else {}
+    return registry.make_parallel_env(
+        "tsc_v0", net_file=net, route_file=rou, episode_seconds=seconds, begin_seconds=begin, **TIMINGS, **extra
+    )
+
+
+def random_actions(env, infos, rng: random.Random) -> dict:
+    """Uniform over each light's allowed greens (``info["action_mask"]``)."""
+    acts = {}
+    for a in env.agents:
+        m = infos[a].get("action_mask")
+        n = env.action_space(a).n
+        acts[a] = rng.randrange(n) if m is None else rng.choice([i for i in range(n) if m[i]])
+    return acts
+
+
+def run_ours(net: str, rou: str, begin: int, seconds: int, lean: bool = False, record=None) -> dict:
+    """One seeded episode; sim-s per wall-s, and the loop's time outside ``simulationStep``."""
+    env = make_ours(net, rou, begin, seconds, lean)
+    if record is not None:
+        env.add_step_listener(record)
     obs, infos = env.reset(seed=0)
+    fast = env.sim.fast
+    raw_step, in_step = fast.step, [0.0]
+    clock = time.process_time  # CPU time: what the env costs, not what other processes take
+
+    def timed_step(t):
+        t0 = clock()
+        raw_step(t)
+        in_step[0] += clock() - t0
+
+    fast.step = timed_step
     rng = random.Random(0)
-    t0 = time.perf_counter()
+    decisions, lights = 0, len(env.possible_agents)
+    w0, c0 = time.perf_counter(), clock()
     while env.agents:
-        acts = {}
-        for a in env.agents:
-            m = infos[a].get("action_mask")
-            n = env.action_space(a).n
-            acts[a] = rng.randrange(n) if m is None else rng.choice([i for i in range(n) if m[i]])
-        obs, r, te, tr, infos = env.step(acts)
-    el = time.perf_counter() - t0
+        obs, _, _, _, infos = env.step(random_actions(env, infos, rng))
+        decisions += 1
+    cpu, wall = clock() - c0, time.perf_counter() - w0
     env.close()
-    return seconds / el
+    return {
+        "rate": seconds / wall,
+        "cpu_rate": seconds / cpu,
+        "python_us_per_light_decision": 1e6 * (cpu - in_step[0]) / (decisions * lights),
+        "step_share": in_step[0] / cpu,
+    }
 
 
-def run_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str, use_libsumo: bool, record=None) -> float:
-    """sumo-rl's env with random actions; ``record(api)`` (libsumo only; ``api`` is sumo-rl's
-    ``env.sumo``) is called after every SUMO step it makes, untimed runs only (to record its
-    light states)."""
-    if use_libsumo:
-        os.environ["LIBSUMO_AS_TRACI"] = "1"
+def run_bare_replay(net: str, rou: str, begin: int, seconds: int) -> dict:
+    """Bare libsumo stepping the simulation ``ours`` makes (every light's recorded states)."""
+    import libsumo
+
+    states: list[tuple[str, ...]] = []
+    run_ours(net, rou, begin, seconds, record=lambda env: states.append(tuple(s.state for s in env.signals.values())))
+    env = make_ours(net, rou, begin, seconds, lean=True)  # only for its light ids
+    tls = list(env.signals)
+    env.close()
+    libsumo.start(["sumo", *base_sumo_args(net, rou, seed=0, time_to_teleport=-1, begin_seconds=begin)])
+    set_state, step = libsumo.trafficlight.setRedYellowGreenState, libsumo.simulationStep
+    shown: list[str | None] = [None] * len(tls)
+    w0, c0 = time.perf_counter(), time.process_time()
+    for t, row in enumerate(states):
+        for i, st in enumerate(row):
+            if st != shown[i]:
+                shown[i] = st
+                set_state(tls[i], st)
+        step(begin + t + 1)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    libsumo.close()
+    return {"rate": len(states) / wall, "cpu_rate": len(states) / cpu}
+
+
+def run_sumo_rl(net: str, rou: str, begin: int, seconds: int) -> dict:
+    """sumo-rl 1.4.5's multi-agent env on libsumo, random actions."""
+    os.environ["LIBSUMO_AS_TRACI"] = "1"
     if "SUMO_HOME" not in os.environ:  # sumo-rl insists on it; the eclipse-sumo wheel knows it
-        from sumo import SUMO_HOME
+        import sumo
 
-        os.environ["SUMO_HOME"] = SUMO_HOME
-    sys.path.insert(0, srl_dir)
-    from sumo_rl import SumoEnvironment
+        os.environ["SUMO_HOME"] = sumo.SUMO_HOME
+    from sumo_rl import SumoEnvironment  # optional, benchmark only
 
     env = SumoEnvironment(
         net_file=net,
         route_file=rou,
-        single_agent=True,
-        use_gui=False,
+        begin_time=begin,
         num_seconds=seconds,
-        delta_time=3,
-        yellow_time=2,
-        min_green=5,
+        delta_time=TIMINGS["delta_t"],
+        yellow_time=TIMINGS["yellow_time"],
+        min_green=TIMINGS["min_green"],
+        time_to_teleport=TIMINGS["time_to_teleport"],
         sumo_seed=0,
         sumo_warnings=False,
     )
     env.reset(seed=0)
-    env.action_space.seed(0)
-    if record is not None:  # env.sumo: the traci module, libsumo's functions copied into it
-        step = env.sumo.simulationStep
-
-        def recording_step(*args):
-            step(*args)
-            record(env.sumo)
-
-        env.sumo.simulationStep = recording_step
-    t0 = time.perf_counter()
+    for ts in env.ts_ids:
+        env.action_spaces(ts).seed(0)
+    w0, c0 = time.perf_counter(), time.process_time()
     done = False
     while not done:
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
-        done = term or trunc
-    el = time.perf_counter() - t0
-    if record is not None:
-        env.sumo.simulationStep = step
+        _, _, dones, _ = env.step({ts: env.action_spaces(ts).sample() for ts in env.ts_ids})
+        done = dones["__all__"]
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    simulated = env.sim_step - begin
     env.close()
-    return seconds / el
+    return {"rate": simulated / wall, "cpu_rate": simulated / cpu}
 
 
-def run_bare_replay_sumo_rl(net: str, rou: str, seconds: int, srl_dir: str) -> float:
-    """Bare libsumo stepping the simulation sumo-rl (libsumo) makes: its light states recorded
-    in an untimed run, replayed with its SUMO command line and its libsumo, 1 s steps."""
-    os.environ["LIBSUMO_AS_TRACI"] = "1"
-    import traci  # with LIBSUMO_AS_TRACI, traci is libsumo's functions under traci's name
+def run_vec_env(net: str, rou: str, seconds: int, copies: int) -> dict:
+    """``copies`` env copies in worker processes stepped by a ParallelVecEnv; aggregate sim-s/wall-s."""
+    import functools
 
-    states: list[str] = []
-    cmds: list[list[str]] = []
-    start = traci.start
+    import numpy as np
 
-    def capturing_start(cmd, *args, **kwargs):  # sumo-rl's own SUMO command line
-        cmds.append(list(cmd))
-        return start(cmd, *args, **kwargs)
+    from forl_ma.agents.vec_env import ParallelVecEnv
 
-    traci.start = capturing_start
-    run_sumo_rl(
-        net,
-        rou,
-        seconds,
-        srl_dir,
-        True,
-        record=lambda ls: states.append(ls.trafficlight.getRedYellowGreenState(ls.trafficlight.getIDList()[0])),
-    )
-    traci.start = start
-    traci.start(cmds[-1])
-    return replay(traci, states[:seconds])
+    fn = functools.partial(make_ours, net, rou, 0, seconds, False)
+    vec = ParallelVecEnv([fn] * copies, subprocess=True)
+    try:
+        vec.seed(0)
+        vec.reset()
+        infos = list(vec.reset_infos)
+        rng = random.Random(0)
+        steps = seconds // TIMINGS["delta_t"] - 1  # stay inside one episode (no auto-reset timed)
+        t0 = time.perf_counter()
+        for _ in range(steps):  # uniform over each slot's allowed greens, as in run_ours
+            acts = np.array([rng.choice(np.flatnonzero(info["action_mask"]).tolist()) for info in infos])
+            vec.step_async(acts)
+            infos = vec.step_wait()[3]
+        wall = time.perf_counter() - t0
+    finally:
+        vec.close()
+    return {"rate": copies * steps * TIMINGS["delta_t"] / wall}
 
 
 def worker_main(argv: list[str]) -> None:
-    kind, seconds = argv[0], int(argv[1])
-    net, rou, srl = argv[2], argv[3], argv[4]
-    if kind == "bare_static":
-        v = run_bare(net, rou, seconds, False)
-    elif kind == "bare_random":
-        v = run_bare(net, rou, seconds, True)
-    elif kind == "bare_replay":
-        v = run_bare_replay(net, rou, seconds)
+    kind, name, seconds = argv[0], argv[1], int(argv[2])
+    net, rou, begin = net_files(name)
+    if kind == "bare_replay":
+        out = run_bare_replay(net, rou, begin, seconds)
     elif kind == "ours":
-        v = run_ours(net, rou, seconds, "all")
+        out = run_ours(net, rou, begin, seconds)
     elif kind == "ours_lean":
-        v = run_ours(net, rou, seconds, "none", records=False)
-    elif kind == "ours_workers":
-        v = run_ours(net, rou, seconds, "all")
-    elif kind == "ours_no_co2":
-        v = run_ours(net, rou, seconds, "none")
+        out = run_ours(net, rou, begin, seconds, lean=True)
     elif kind == "sumo_rl":
-        v = run_sumo_rl(net, rou, seconds, srl, False)
-    elif kind == "sumo_rl_libsumo":
-        v = run_sumo_rl(net, rou, seconds, srl, True)
-    elif kind == "bare_replay_sumo_rl":
-        v = run_bare_replay_sumo_rl(net, rou, seconds, srl)
-    elif kind in ("grid_v0", "intersection_v0", "arterial_v0"):
-        v = run_ours("", "", min(seconds, GRID_SECONDS), "all", env_name=kind)
-    elif kind.startswith("resco_"):
-        r_net, r_rou, begin = resco_files(srl, kind[len("resco_") :])
-        v = run_ours(r_net, r_rou, seconds, "all", begin=begin)
+        out = run_sumo_rl(net, rou, begin, seconds)
+    elif kind.startswith("vec_env"):
+        out = run_vec_env(net, rou, seconds, int(kind[len("vec_env") :]))
     else:
         raise SystemExit(f"unknown kind {kind}")
-    print(json.dumps({"sim_s_per_wall_s": v}))
+    print(json.dumps(out))
 
 
-def measure(kind: str, seconds: int, net: str, rou: str, srl: str, n_procs: int = 1) -> float | tuple[float, float]:
-    """Sim-s per wall-s of one subprocess running ``kind`` (timed inside it: no interpreter start,
-    no SUMO load); with ``n_procs > 1`` concurrent ones, ``(Σ of their in-loop rates, n · seconds /
-    wall time incl. start-up)``."""
-    cmd = [sys.executable, os.path.abspath(__file__), "--worker", kind, str(seconds), net, rou, srl]
-    t0 = time.perf_counter()
+def measure(kind: str, name: str, seconds: int, n_procs: int = 1) -> list[dict]:
+    """Results of ``n_procs`` concurrent subprocesses running ``kind`` on net ``name``."""
+    cmd = [sys.executable, os.path.abspath(__file__), "--worker", kind, name, str(seconds)]
     procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(n_procs)]
     outs = [p.communicate()[0] for p in procs]
-    wall = time.perf_counter() - t0
     for p in procs:
         if p.returncode:
-            raise RuntimeError(f"{kind} worker failed")
-    rates = [json.loads(o.strip().splitlines()[-1])["sim_s_per_wall_s"] for o in outs]
-    if n_procs == 1:
-        return rates[0]
-    return sum(rates), n_procs * seconds / wall
+            raise RuntimeError(f"{kind} on {name} failed (exit {p.returncode})")
+    return [json.loads(o.strip().splitlines()[-1]) for o in outs]
+
+
+def paired(samples: dict, a: str, b: str, key: str) -> tuple[float, float]:
+    """(median of the per-round ratios a/b of ``key``, best a / best b)."""
+    ra, rb = [s[key] for s in samples[a]], [s[key] for s in samples[b]]
+    return statistics.median(x / y for x, y in zip(ra, rb)), max(ra) / max(rb)
 
 
 def main() -> None:
@@ -363,116 +260,118 @@ def main() -> None:
         worker_main(sys.argv[2:])
         return
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=int, default=3600, help="simulated seconds per run")
-    ap.add_argument("--rounds", type=int, default=7, help="interleaved repetitions (median and best reported)")
-    ap.add_argument("--sumo-rl-dir", default=DEFAULT_SRL_DIR)
-    ap.add_argument("--skip-workers", action="store_true", help="skip the 1/2/4 worker-process figure")
-    ap.add_argument("--kinds", default=",".join(KINDS), help="comma-separated subset of: " + ", ".join(KINDS))
+    ap.add_argument("--seconds", type=int, default=900, help="simulated seconds per episode")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved repetitions")
+    ap.add_argument("--nets", default=",".join(NET_NAMES), help="comma-separated subset of " + ", ".join(NET_NAMES))
+    ap.add_argument("--kinds", default=",".join(KINDS), help="comma-separated subset of " + ", ".join(KINDS))
+    ap.add_argument("--workers", action="store_true", help="also measure 1 -> 2 worker scaling")
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
     args = ap.parse_args()
-
-    srl = ensure_sumo_rl(args.sumo_rl_dir)
-    net, rou = nets(srl)
-    kinds = [k.strip() for k in args.kinds.split(",") if k.strip()]
-    unknown = [k for k in kinds if k not in KINDS]
-    if unknown:
-        ap.error(f"unknown kinds {unknown}; known: {', '.join(KINDS)}")
-    samples: dict[str, list[float]] = {k: [] for k in kinds}
+    names = [n for n in args.nets.split(",") if n]
+    kinds = [k for k in args.kinds.split(",") if k]
+    bad = [n for n in names if n not in NET_NAMES] + [k for k in kinds if k not in KINDS]
+    if bad:
+        ap.error(f"unknown nets/kinds {bad}")
+    sumo_rl_nets()
+    samples: dict[str, dict[str, list[dict]]] = {n: {k: [] for k in kinds} for n in names}
     for r in range(args.rounds):
-        for k in kinds:
-            samples[k].append(measure(k, args.seconds, net, rou, srl))
-            print(f"round {r + 1}/{args.rounds} {k:16s} {samples[k][-1]:8.0f} sim-s/wall-s", flush=True)
-    med = {k: statistics.median(v) for k, v in samples.items()}
-    rows = [
-        {"config": k, "median_sim_s_per_wall_s": round(med[k], 1), "samples": " ".join(f"{x:.0f}" for x in samples[k])}
-        for k in kinds
-    ]
+        for n in names:
+            for k in kinds:
+                (res,) = measure(k, n, args.seconds)
+                samples[n][k].append(res)
+                print(f"round {r + 1}/{args.rounds} {n:20s} {k:12s} {res['rate']:8.0f} sim-s/wall-s", flush=True)
+
+    print(
+        f"\n{args.seconds} s episodes, 3 s decisions, masked random actions, {args.rounds} rounds, cpu={os.cpu_count()}"
+    )
+    lights = {n: len(make_ours(*net_files(n), 10, True).possible_agents) for n in names}
+    pairs = [("ours", "bare_replay"), ("ours_lean", "bare_replay"), ("ours", "sumo_rl"), ("ours_lean", "sumo_rl")]
+    pairs = [(a, b) for a, b in pairs if a in kinds and b in kinds]
+    # "cpu" (sim-s per CPU-s of the process: robust to other processes' load) decides the targets
+    ratios: dict[str, dict[str, dict[str, tuple[float, float]]]] = {"cpu": {}, "wall": {}}
+    for clock, key in (("cpu", "cpu_rate"), ("wall", "rate")):
+        head = f"{'net':20s} {'lights':>6s} " + " ".join(f"{k:>11s}" for k in kinds)
+        print(f"\n{head}   (median sim-s per {clock}-s)")
+        for n in names:
+            med = [statistics.median(s[key] for s in samples[n][k]) for k in kinds]
+            print(f"{n:20s} {lights[n]:6d} " + " ".join(f"{m:11.0f}" for m in med))
+        print(f"{clock + ' ratio (paired median / best)':32s} " + " ".join(f"{n:>19s}" for n in names))
+        for a, b in pairs:
+            cells = []
+            for n in names:
+                ratios[clock].setdefault(n, {})[f"{a}/{b}"] = paired(samples[n], a, b, key)
+                cells.append("{:8.2f} / {:5.2f}".format(*ratios[clock][n][f"{a}/{b}"]))
+            print(f"{a + ' / ' + b:32s} " + " ".join(f"{c:>19s}" for c in cells))
+    per_light = {}
+    if "ours" in kinds:
+        for n in names:
+            per_light[n] = statistics.median(s["python_us_per_light_decision"] for s in samples[n]["ours"])
+        print(f"{'ours: Python CPU-us/light/decision':32s} " + " ".join(f"{per_light[n]:>19.0f}" for n in names))
+        share = {n: statistics.median(s["step_share"] for s in samples[n]["ours"]) for n in names}
+        print(f"{'ours: CPU share in simulationStep':32s} " + " ".join(f"{share[n]:>19.2f}" for n in names))
+
     workers = {}
-    if not args.skip_workers:
-        for n in (1, 2, 4):
-            tries = []
-            for _ in range(args.rounds):  # best of the rounds, like the ratios' second statistic
-                if n == 1:  # one process alone: the same two figures
-                    t0 = time.perf_counter()
-                    rate = measure("ours_workers", args.seconds, net, rou, srl)
-                    tries.append((rate, args.seconds / (time.perf_counter() - t0)))
-                else:
-                    tries.append(measure("ours_workers", args.seconds, net, rou, srl, n_procs=n))
-            workers[n] = max(tries)
-            rows.append(
-                {
-                    "config": f"ours x{n} worker processes, best aggregate (in-loop / incl. start-up)",
-                    "median_sim_s_per_wall_s": round(workers[n][0], 1),
-                    "samples": f"{workers[n][1]:.0f}",
-                }
-            )
-    pairs = [
-        ("ours", "sumo_rl"),
-        ("ours_lean", "sumo_rl"),
-        ("ours", "sumo_rl_libsumo"),
-        ("ours_lean", "sumo_rl_libsumo"),
-        ("bare_static", "ours"),
-        ("bare_random", "ours"),
-        ("bare_random", "ours_no_co2"),
-        ("bare_random", "ours_lean"),
-        ("bare_static", "ours_lean"),
-        ("bare_replay", "ours"),
-        ("bare_replay", "ours_lean"),
-        ("bare_replay_sumo_rl", "sumo_rl_libsumo"),
-        ("bare_replay", "sumo_rl_libsumo"),
-    ]
-    # ratios paired within each round (the machine's load drifts between rounds), then median
-    ratios = {
-        f"{a} / {b}": statistics.median(x / y for x, y in zip(samples[a], samples[b]))
-        for a, b in pairs
-        if a in samples and b in samples
-    }
-    # best of the rounds (the least-disturbed run of each kind, as timeit reports): on a shared
-    # VM whose speed drifts within a round this is the steadier statistic
-    best = {k: max(v) for k, v in samples.items()}
-    best_ratios = {f"{a} / {b}": best[a] / best[b] for a, b in pairs if a in samples and b in samples}
-    print(f"\nsingle-intersection (sumo-rl), {args.seconds} s, 3 s decisions, random actions, cpu={os.cpu_count()}")
-    print(f"{'config':58s} {'sim-s/wall-s':>12s}  samples")
-    for row in rows:
-        print(f"{row['config']:58s} {row['median_sim_s_per_wall_s']:12.0f}  {row['samples']}")
-    print(f"\n{'ratio':40s} {'paired median':>13s} {'best of rounds':>15s}")
-    for k, v in ratios.items():
-        print(f"{k:40s} {v:12.2f}x {best_ratios[k]:14.2f}x")
-    # the issue's two targets, and the bound the first one runs into
-    targets = [
-        ("ours / sumo_rl_libsumo", ">=", 2.0),
-        ("ours / sumo_rl", ">=", 2.0),
-        ("bare_replay / ours", "<=", 1.5),
-        ("bare_replay / ours_lean", "<=", 1.5),
-    ]
-    print("\ntargets (issue 3): ours >= 2x sumo-rl, bare libsumo on the same traffic <= 1.5x ours")
-    for k, op, bound in targets:
-        if k in ratios:
-            met = [(r >= bound if op == ">=" else r <= bound) for r in (ratios[k], best_ratios[k])]
+    if args.workers:
+        name = "single-intersection"
+        for label, kind, nprocs in (
+            ("vec env x1", "vec_env1", 1),
+            ("vec env x2", "vec_env2", 1),
+            ("processes x1", "ours", 1),
+            ("processes x2", "ours", 2),
+        ):
+            tries = [sum(r["rate"] for r in measure(kind, name, args.seconds, nprocs)) for _ in range(args.rounds)]
+            workers[label] = tries
+            print(f"workers {label:14s} aggregate sim-s/wall-s: " + " ".join(f"{x:.0f}" for x in tries), flush=True)
+
+    print("\ntargets (issue 13; CPU-time ratios, paired median / best): ours >= 0.75 x bare replay (all nets),")
+    print(
+        ">= 1.5 x sumo-rl (multi-light nets), per-light Python time <= 1.2 x single-intersection's,"
+        " 2 workers >= 1.7 x 1"
+    )
+
+    def verdict(ok: bool) -> str:
+        return "met" if ok else "NOT met"
+
+    cpu_ratios = ratios["cpu"]
+    for n in names:
+        if "ours/bare_replay" in cpu_ratios[n]:
+            m, b = cpu_ratios[n]["ours/bare_replay"]
+            print(f"  {n:20s} ours / bare_replay {m:5.2f} / {b:5.2f} >= {TARGET_BARE}: {verdict(m >= TARGET_BARE)}")
+        if "ours/sumo_rl" in cpu_ratios[n] and lights[n] > 1:
+            m, b = cpu_ratios[n]["ours/sumo_rl"]
             print(
-                f"  {k:30s} {ratios[k]:6.2f}x / {best_ratios[k]:6.2f}x  {op} {bound:g}: "
-                + " / ".join("met" if m else "NOT met" for m in met)
+                f"  {n:20s} ours / sumo_rl     {m:5.2f} / {b:5.2f} >= {TARGET_SUMO_RL}: {verdict(m >= TARGET_SUMO_RL)}"
             )
-    k = "bare_replay_sumo_rl / sumo_rl_libsumo"
-    if k in ratios:
-        print(
-            f"  sumo-rl's floor (bare libsumo replaying sumo-rl's own simulation, nothing read): "
-            f"{ratios[k]:.2f}x / {best_ratios[k]:.2f}x sumo-rl (libsumo); no env can be faster than its floor"
-        )
-    sys.path.insert(0, ROOT)
+    if "single-intersection" in per_light:
+        base = per_light["single-intersection"]
+        for n in ("grid4x4", "cologne8"):
+            if n in per_light:
+                q = per_light[n] / base
+                print(
+                    f"  {n:20s} per-light Python time / single-intersection's {q:5.2f} <= {TARGET_FLAT}: "
+                    + verdict(q <= TARGET_FLAT)
+                )
+    for one, two in (("vec env x1", "vec env x2"), ("processes x1", "processes x2")):
+        if one in workers:
+            q = statistics.median(workers[two]) / statistics.median(workers[one])
+            print(f"  {two:20s} / {one}: {q:5.2f} >= {TARGET_WORKERS}: {verdict(q >= TARGET_WORKERS)}")
+
     from forl_ma.utils import write_csv_atomic, write_json_atomic
 
+    rows = [
+        {"net": n, "kind": k, "median_sim_s_per_wall_s": round(statistics.median(s["rate"] for s in v), 1)}
+        for n in names
+        for k, v in samples[n].items()
+    ]
     write_json_atomic(
         os.path.join(args.out, "tsc_throughput.json"),
         {
             "seconds": args.seconds,
             "rounds": args.rounds,
             "samples": samples,
-            "median": med,
-            "workers": workers,
             "ratios": ratios,
-            "best": best,
-            "best_ratios": best_ratios,
+            "python_us_per_light_decision": per_light,
+            "workers": workers,
             "cpu_count": os.cpu_count(),
             "load_avg_at_end": os.getloadavg(),
         },
