@@ -3,7 +3,10 @@
 Seeded 2x2grid episodes (sumo-rl's network) with masked random actions, in the four
 measurement modes (defaults: network CO2 + trip records; CO2 of the incoming lanes only; no
 CO2 and no records; SUMO's emissions device): every observation bit for bit, every reward,
-reward term, lane count, mask and running / episode metric exactly (:mod:`tests.tsc_reference`).
+reward term (its CO2 term included), lane count, mask and running / episode metric exactly
+(:mod:`tests.tsc_reference`). Only the *network* CO2 (``network_co2_kg``, the episode's
+``total_co2_kg``) may differ in the last bits: it is summed per vehicle now, per edge before
+(the same vehicles' emissions added in another order).
 """
 
 import json
@@ -12,6 +15,24 @@ import libsumo
 import pytest
 
 from tests.tsc_reference import CASES, load_reference, record_episode
+
+#: network CO2 totals: summed in another order than at recording time (module docstring)
+REORDERED_SUMS = ("network_co2_kg", "total_co2_kg")
+
+
+def split_reordered(x, out: list):
+    """``x`` without the :data:`REORDERED_SUMS` entries, which are appended to ``out``."""
+    if isinstance(x, dict):
+        kept = {}
+        for k, v in x.items():
+            if k in REORDERED_SUMS:
+                out.append(v)
+            else:
+                kept[k] = split_reordered(v, out)
+        return kept
+    if isinstance(x, list):
+        return [split_reordered(v, out) for v in x]
+    return x
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -23,7 +44,31 @@ def test_seeded_episode_equals_recording(name):
     assert len(got) == len(ref["steps"])
     for t, (g, r) in enumerate(zip(got, ref["steps"])):
         for key in ("obs_sha256", "rewards", "infos", "episode_metrics"):
+            g_sums, r_sums = [], []
+            g_rest, r_rest = split_reordered(g[key], g_sums), split_reordered(r[key], r_sums)
             # as JSON text: floats exactly (shortest repr), NaN equal to NaN
-            assert json.dumps(g[key], sort_keys=True) == json.dumps(r[key], sort_keys=True), (
-                f"decision {t}: {key} differs"
-            )
+            assert json.dumps(g_rest, sort_keys=True) == json.dumps(r_rest, sort_keys=True), f"decision {t}: {key}"
+            assert g_sums == pytest.approx(r_sums, rel=1e-12, nan_ok=True), f"decision {t}: {key} network CO2"
+
+
+def test_network_co2_equals_sum_over_edges_with_teleports():
+    """The per-vehicle network CO2 equals SUMO's per-edge totals, also while vehicles teleport."""
+    from forl_ma.envs import tsc_v0
+    from tests.tsc_reference import NET_2X2, ROU_2X2
+
+    env = tsc_v0.parallel_env(net_file=NET_2X2, route_file=ROU_2X2, episode_seconds=240, time_to_teleport=5)
+    edge_total = [0.0]
+
+    def per_edge(e):
+        edge_total[0] += sum(map(e.conn.edge.getCO2Emission, e.conn.edge.getIDList()))
+
+    env.add_step_listener(per_edge)
+    try:
+        env.reset(seed=0)
+        while env.agents:  # light 0 never changes: the other approaches jam and teleport
+            _, _, _, _, infos = env.step({a: 0 for a in env.agents})
+        metrics = infos[env.possible_agents[0]]["metrics"]
+        assert metrics["teleports"] > 0
+        assert metrics["network_co2_kg"] == pytest.approx(edge_total[0] / 1e6, rel=1e-12)
+    finally:
+        env.close()

@@ -2,10 +2,13 @@
 
 Per simulated second (the hot path) only *lane-level* values are read, with the raw libsumo
 functions (:class:`~forl_ma.envs.tsc.simulation.FastAPI`): for every incoming lane of every
-signal the number of halting vehicles (speed < 0.1 m/s) and the lane's CO2 emission [mg/s],
-and with ``co2="all"`` the CO2 of every other edge of the network (one ``edge.getCO2Emission``
-per edge; measured cheaper than lane subscriptions, whose per-lane result dicts cost more than
-the calls they save). Network counts (inserted, running, teleports) come from SUMO's
+signal the number of halting vehicles (speed < 0.1 m/s) and the lane's CO2 emission [mg/s]
+(lane subscriptions were measured slower: libsumo builds a result dict per lane per step).
+With ``co2="all"`` the network's CO2 is the sum over the vehicles on the network's lanes (one
+``vehicle.getCO2Emission`` per vehicle, minus those teleporting or parked off the road, which
+are on no lane): the same value as the sum over every edge (SUMO's edge and lane totals are
+sums over the same vehicles) at a fraction of the calls on networks with many edges (cologne8:
+563 edges, ~190 vehicles). Network counts (inserted, running, teleports) come from SUMO's
 cumulative ``stats.*`` parameters at decisions.
 Per-vehicle values (distance to the stop line, acceleration) are read only at the decision
 instants, for vehicles on the incoming lanes. No per-vehicle call happens per second.
@@ -95,26 +98,12 @@ class LaneSampler:
     def bind(self, conn, fast=None) -> None:
         """Prepare the reads on a freshly started simulation and zero all accumulators.
 
-        ``fast`` is the simulation's :class:`~forl_ma.envs.tsc.simulation.FastAPI`. With
-        ``co2="all"`` the rest of the network (every lane that is not a controlled incoming
-        lane, junction-internal lanes included) is read per *edge* where all of an edge's
-        lanes are uncontrolled (one call per edge) and per lane otherwise.
+        ``fast`` is the simulation's :class:`~forl_ma.envs.tsc.simulation.FastAPI`.
         """
         self.conn = conn
         self.fast = fast if fast is not None else FastAPI(conn)
-        self._other_edges: list[str] = []
-        self._other_lanes: list[str] = []
-        if self.co2 == "all":
-            mine = set(self.lanes)
-            by_edge: dict[str, list[str]] = {}
-            for ln in conn.lane.getIDList():
-                by_edge.setdefault(conn.lane.getEdgeID(ln), []).append(ln)
-            for edge, lanes in by_edge.items():
-                free = [ln for ln in lanes if ln not in mine]
-                if len(free) == len(lanes):
-                    self._other_edges.append(edge)
-                else:
-                    self._other_lanes.extend(free)
+        #: vehicles off the lanes now (teleporting, parked): not part of the lanes' CO2
+        self._off_lane: set[str] = set()
         n = len(self.lanes)
         self._halt_now, self._wait, self._co2 = [0.0] * n, [0.0] * n, [0.0] * n
         self._seconds = 0
@@ -134,10 +123,20 @@ class LaneSampler:
             self._co2 = list(map(float.__add__, self._co2, e))
             total_e = sum(e)
             c.co2_mg += total_e
-            if self.co2 == "all":
-                total_e += sum(map(fast.edge_co2, self._other_edges)) + sum(map(fast.lane_co2, self._other_lanes))
-            c.network_co2_mg += total_e
+            c.network_co2_mg += total_e if self.co2 == "incoming" else self._network_co2()
         self._seconds += 1
+
+    def _network_co2(self) -> float:
+        """CO2 [mg/s] of the vehicles on the network's lanes this second (module docstring)."""
+        fast, off = self.fast, self._off_lane
+        for gone in (fast.teleport_starting(), fast.parking_starting()):
+            off.update(gone)
+        for back in (fast.teleport_ending(), fast.parking_ending()):
+            off.difference_update(back)
+        ids = fast.vehicle_ids()
+        if off:
+            ids = [v for v in ids if v not in off]
+        return sum(map(fast.vehicle_co2, ids))
 
     def measure(self) -> dict[str, SignalMeasurement]:
         """Per-signal measurement at a decision instant; resets the interval accumulators."""

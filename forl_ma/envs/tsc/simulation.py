@@ -114,6 +114,11 @@ class FastAPI:
                 "vehicle_getParameter",
                 "vehicle_getTimeLoss",
                 "vehicle_getDistance",
+                "vehicle_getCO2Emission",
+                "simulation_getStartingTeleportIDList",
+                "simulation_getEndingTeleportIDList",
+                "simulation_getParkingStartingVehiclesIDList",
+                "simulation_getParkingEndingVehiclesIDList",
             )
         ):
             self.lane_halting = raw.lane_getLastStepHaltingNumber
@@ -131,6 +136,12 @@ class FastAPI:
             self.vehicle_type, self.vehicle_departure = raw.vehicle_getTypeID, raw.vehicle_getDeparture
             self.vehicle_param, self.vehicle_time_loss = raw.vehicle_getParameter, raw.vehicle_getTimeLoss
             self.vehicle_distance = raw.vehicle_getDistance
+            # network CO2 per vehicle (forl_ma.envs.tsc.measurements)
+            self.vehicle_co2 = raw.vehicle_getCO2Emission
+            self.teleport_starting = raw.simulation_getStartingTeleportIDList
+            self.teleport_ending = raw.simulation_getEndingTeleportIDList
+            self.parking_starting = raw.simulation_getParkingStartingVehiclesIDList
+            self.parking_ending = raw.simulation_getParkingEndingVehiclesIDList
         else:
             self.step = conn.simulationStep
             self.lane_halting = conn.lane.getLastStepHaltingNumber
@@ -150,6 +161,11 @@ class FastAPI:
                 v.getTimeLoss,
                 v.getDistance,
             )
+            self.vehicle_co2 = v.getCO2Emission
+            sim = conn.simulation
+            self.teleport_starting, self.teleport_ending = sim.getStartingTeleportIDList, sim.getEndingTeleportIDList
+            self.parking_starting = sim.getParkingStartingVehiclesIDList
+            self.parking_ending = sim.getParkingEndingVehiclesIDList
 
 
 class Simulation:
