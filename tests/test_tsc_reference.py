@@ -10,11 +10,12 @@ reward term (its CO2 term included), lane count, mask and running / episode metr
 """
 
 import json
+import os
 
 import libsumo
 import pytest
 
-from tests.tsc_reference import CASES, load_reference, record_episode
+from tests.tsc_reference import CASES, DATA, NET_2X2, ROU_2X2, load_reference, record_episode
 
 #: network CO2 totals: summed in another order than at recording time (module docstring)
 REORDERED_SUMS = ("network_co2_kg", "total_co2_kg")
@@ -51,12 +52,20 @@ def test_seeded_episode_equals_recording(name):
             assert g_sums == pytest.approx(r_sums, rel=1e-12, nan_ok=True), f"decision {t}: {key} network CO2"
 
 
-def test_network_co2_equals_sum_over_edges_with_teleports():
-    """The per-vehicle network CO2 equals SUMO's per-edge totals, also while vehicles teleport."""
-    from forl_ma.envs import tsc_v0
-    from tests.tsc_reference import NET_2X2, ROU_2X2
+SINGLE = os.path.join(DATA, "sumo_rl", "single-intersection", "single-intersection")
 
-    env = tsc_v0.parallel_env(net_file=NET_2X2, route_file=ROU_2X2, episode_seconds=240, time_to_teleport=5)
+
+@pytest.mark.parametrize(
+    "net, route",
+    [(NET_2X2, ROU_2X2), (SINGLE + ".net.xml", SINGLE + ".rou.xml")],
+    ids=["2x2grid: summed per vehicle", "single-intersection: summed per edge"],
+)
+def test_network_co2_equals_sum_over_edges_with_teleports(net, route):
+    """The network CO2 (summed per vehicle or per edge, whichever is cheaper) equals SUMO's
+    per-edge totals, also while vehicles teleport."""
+    from forl_ma.envs import tsc_v0
+
+    env = tsc_v0.parallel_env(net_file=net, route_file=route, episode_seconds=240, time_to_teleport=5)
     edge_total = [0.0]
 
     def per_edge(e):
@@ -65,7 +74,7 @@ def test_network_co2_equals_sum_over_edges_with_teleports():
     env.add_step_listener(per_edge)
     try:
         env.reset(seed=0)
-        while env.agents:  # light 0 never changes: the other approaches jam and teleport
+        while env.agents:  # the lights never change: the other approaches jam and teleport
             _, _, _, _, infos = env.step({a: 0 for a in env.agents})
         metrics = infos[env.possible_agents[0]]["metrics"]
         assert metrics["teleports"] > 0

@@ -1,17 +1,22 @@
 """Reading lane data from SUMO fast: lane-level getters every second, batched reads at decisions.
 
-Per simulated second (the hot path) only *lane-level* values are read, with the raw libsumo
+Per simulated second (the hot path) lane-level values are read, with the raw libsumo
 functions (:class:`~forl_ma.envs.tsc.simulation.FastAPI`): for every incoming lane of every
 signal the number of halting vehicles (speed < 0.1 m/s) and the lane's CO2 emission [mg/s]
 (lane subscriptions were measured slower: libsumo builds a result dict per lane per step).
-With ``co2="all"`` the network's CO2 is the sum over the vehicles on the network's lanes (one
-``vehicle.getCO2Emission`` per vehicle, minus those teleporting or parked off the road, which
-are on no lane): the same value as the sum over every edge (SUMO's edge and lane totals are
-sums over the same vehicles) at a fraction of the calls on networks with many edges (cologne8:
-563 edges, ~190 vehicles). Network counts (inserted, running, teleports) come from SUMO's
-cumulative ``stats.*`` parameters at decisions.
+With ``co2="all"`` the network's CO2 is, each second, either the incoming lanes' total plus
+every other edge's (one ``edge.getCO2Emission`` per edge, per lane where an edge is partly
+incoming; junction-internal ones included), or, while the network holds fewer than half as
+many vehicles as those other edges (32 or more), the sum over the vehicles on its lanes (one
+``vehicle.getCO2Emission`` each, minus those teleporting or parked off the road, which are on
+no lane; SUMO evaluates the emission model again for the vehicles on incoming lanes, hence
+the margin). Both give the same total (SUMO's edge totals are sums over the same vehicles;
+they differ only in rounding, ~1e-16 relative); on big networks the vehicles are far fewer
+(cologne8: 563 other edges, ~190 vehicles). Network counts
+(inserted, running, teleports) come from SUMO's cumulative ``stats.*`` parameters at decisions.
 Per-vehicle values (distance to the stop line, acceleration) are read only at the decision
-instants, for vehicles on the incoming lanes. No per-vehicle call happens per second.
+instants, for vehicles on the incoming lanes; the only per-vehicle call per second is the
+network CO2's on networks with more edges than vehicles.
 """
 
 from __future__ import annotations
@@ -104,6 +109,23 @@ class LaneSampler:
         self.fast = fast if fast is not None else FastAPI(conn)
         #: vehicles off the lanes now (teleporting, parked): not part of the lanes' CO2
         self._off_lane: set[str] = set()
+        self._other_edges: list[str] = []
+        self._other_lanes: list[str] = []
+        if self.co2 == "all":
+            mine = set(self.lanes)
+            by_edge: dict[str, list[str]] = {}
+            for ln in conn.lane.getIDList():
+                by_edge.setdefault(conn.lane.getEdgeID(ln), []).append(ln)
+            for edge, lanes in by_edge.items():
+                free = [ln for ln in lanes if ln not in mine]
+                if len(free) == len(lanes):
+                    self._other_edges.append(edge)
+                else:
+                    self._other_lanes.extend(free)
+        #: fewer vehicles than this: the network CO2 is summed per vehicle (0: never, on small
+        #: networks, where tracking the vehicles off the lanes would cost more than it saves)
+        n_other = len(self._other_edges) + len(self._other_lanes)
+        self._per_vehicle_below = n_other // 2 if n_other >= 32 else 0
         n = len(self.lanes)
         self._halt_now, self._wait, self._co2 = [0.0] * n, [0.0] * n, [0.0] * n
         self._seconds = 0
@@ -123,16 +145,21 @@ class LaneSampler:
             self._co2 = list(map(float.__add__, self._co2, e))
             total_e = sum(e)
             c.co2_mg += total_e
-            c.network_co2_mg += total_e if self.co2 == "incoming" else self._network_co2()
+            c.network_co2_mg += total_e if self.co2 == "incoming" else self._network_co2(total_e)
         self._seconds += 1
 
-    def _network_co2(self) -> float:
-        """CO2 [mg/s] of the vehicles on the network's lanes this second (module docstring)."""
+    def _network_co2(self, incoming: float) -> float:
+        """CO2 [mg/s] on the network's lanes this second, given the incoming lanes' ``incoming``
+        (module docstring)."""
         fast, off = self.fast, self._off_lane
+        if not self._per_vehicle_below:  # (the old code's summation order: bit-identical)
+            return incoming + (sum(map(fast.edge_co2, self._other_edges)) + sum(map(fast.lane_co2, self._other_lanes)))
         for gone in (fast.teleport_starting(), fast.parking_starting()):
             off.update(gone)
         for back in (fast.teleport_ending(), fast.parking_ending()):
             off.difference_update(back)
+        if fast.vehicle_count() >= self._per_vehicle_below:  # (the count is cheap, the id list is not)
+            return incoming + (sum(map(fast.edge_co2, self._other_edges)) + sum(map(fast.lane_co2, self._other_lanes)))
         ids = fast.vehicle_ids()
         if off:
             ids = [v for v in ids if v not in off]

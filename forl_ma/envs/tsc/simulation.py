@@ -115,6 +115,7 @@ class FastAPI:
                 "vehicle_getTimeLoss",
                 "vehicle_getDistance",
                 "vehicle_getCO2Emission",
+                "vehicle_getIDCount",
                 "simulation_getStartingTeleportIDList",
                 "simulation_getEndingTeleportIDList",
                 "simulation_getParkingStartingVehiclesIDList",
@@ -137,7 +138,7 @@ class FastAPI:
             self.vehicle_param, self.vehicle_time_loss = raw.vehicle_getParameter, raw.vehicle_getTimeLoss
             self.vehicle_distance = raw.vehicle_getDistance
             # network CO2 per vehicle (forl_ma.envs.tsc.measurements)
-            self.vehicle_co2 = raw.vehicle_getCO2Emission
+            self.vehicle_co2, self.vehicle_count = raw.vehicle_getCO2Emission, raw.vehicle_getIDCount
             self.teleport_starting = raw.simulation_getStartingTeleportIDList
             self.teleport_ending = raw.simulation_getEndingTeleportIDList
             self.parking_starting = raw.simulation_getParkingStartingVehiclesIDList
@@ -161,7 +162,7 @@ class FastAPI:
                 v.getTimeLoss,
                 v.getDistance,
             )
-            self.vehicle_co2 = v.getCO2Emission
+            self.vehicle_co2, self.vehicle_count = v.getCO2Emission, v.getIDCount
             sim = conn.simulation
             self.teleport_starting, self.teleport_ending = sim.getStartingTeleportIDList, sim.getEndingTeleportIDList
             self.parking_starting = sim.getParkingStartingVehiclesIDList
