@@ -1,8 +1,8 @@
 """SUMO signal states and the phase-change rule: the one home of both (paper appendix A.2).
 
 Used by the traffic env's :class:`~forl_ma.envs.tsc.traffic_signal.TrafficSignal` (what SUMO
-is told to show), by the SPaT conversion :mod:`forl_ma.glosa.spat` (what a receiver reads from
-a phase forecast) and by the bare-libsumo replay of ``benchmarks/tsc_throughput.py``; a test
+is told to show) and by the SPaT conversion :mod:`forl_ma.glosa.spat` (what a receiver reads from
+a phase forecast); a test
 runs the env on real SUMO and checks its light states second by second against
 :func:`replay_states`.
 
