@@ -19,6 +19,8 @@ from tests.tsc_reference import CASES, DATA, NET_2X2, ROU_2X2, load_reference, r
 
 #: network CO2 totals: summed in another order than at recording time (module docstring)
 REORDERED_SUMS = ("network_co2_kg", "total_co2_kg")
+#: metrics added after the recording (the insertion backlog, tests/test_tsc_insertion.py): not compared
+ADDED_AFTER_RECORDING = ("insertion_backlog", "max_insertion_backlog")
 
 
 def split_reordered(x, out: list):
@@ -26,6 +28,8 @@ def split_reordered(x, out: list):
     if isinstance(x, dict):
         kept = {}
         for k, v in x.items():
+            if k in ADDED_AFTER_RECORDING:
+                continue
             if k in REORDERED_SUMS:
                 out.append(v)
             else:
