@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from pettingzoo import ParallelEnv
 
+from forl_ma.agents.masking import declares_action_masks
 from forl_ma.agents.partners import Partner, PartnerSpec, RandomPartner, resolve_partner
 
 EnvFactory = Callable[[], ParallelEnv]
@@ -150,7 +151,8 @@ class EnvRunner:
             raise ValueError(f"agents {idle} are neither trained nor given a partner policy")
 
     def describe(self) -> dict:
-        """Groups, their spaces and the render mode (what the vec env builds its slots from)."""
+        """Groups, their spaces, the render mode and whether the env reports action masks
+        (``action_masking``, see :mod:`forl_ma.agents.masking`): what the vec env builds its slots from."""
         return {
             "possible_agents": list(self.env.possible_agents),
             "groups": {g: list(m) for g, m in self.groups.items()},
@@ -158,6 +160,7 @@ class EnvRunner:
                 g: (self.env.observation_space(m[0]), self.env.action_space(m[0])) for g, m in self.groups.items()
             },
             "render_mode": getattr(self.env, "render_mode", None),
+            "action_masking": declares_action_masks(self.env),
         }
 
     def reset(self, seed: int | None, options: dict | None) -> list[GroupReset]:

@@ -14,6 +14,19 @@ Both are subclasses: rollouts, GAE, saving/loading and logging are SB3's own. Wh
   ``lam · L_forecast`` to the loss, apply ``entropy_heads`` and log ``train/forecast_loss``,
   ``train/forecast_loss_k{k}`` and ``train/entropy_executed`` (entropy of A_t's head only).
 
+Action masks (an env that forbids actions, e.g. a traffic light during its yellow or before
+``min_green``; :mod:`forl_ma.agents.masking`): with discrete actions the rollout buffer is
+sb3-contrib's maskable one, and when the vec env answers ``action_masks`` (sb3-contrib's
+``is_masking_supported``) the rollout is collected by sb3-contrib's
+``MaskablePPO.collect_rollouts`` (borrowed as a function, not copied): each step samples from
+the masked distribution and stores the masks; the update then evaluates log-probabilities and
+entropies under the same masks. Only the executed slot A_t is ever masked: the FoRL wrapper
+gives the forecast slots all ones, so the forecast heads, the forecast loss (eq. 9) and the
+announcements stay unmasked. Without masks (or with Box actions, which are never masked)
+rollouts and updates are exactly SB3's. Why not subclass ``MaskablePPO``: it supports no Box
+actions (FoRL's continuous eq. 6), has no A2C, and its ``train`` is not SB3's PPO's (so the
+unmasked update would change); reusing its rollout loop and buffers keeps both.
+
 RC (eq. 8) lives in the env wrapper (:class:`~forl_ma.forl.FoRLWrapper`), so the paper's
 variants are settings: RC = wrapper κ > 0 without LC; LC = κ = 0 with λ > 0; RC+LC both.
 The SB3 version is pinned in pyproject (``stable-baselines3>=2.9,<2.10``) because of the copy.
@@ -26,11 +39,18 @@ from typing import Any
 import numpy as np
 import torch as th
 from gymnasium import spaces
+from sb3_contrib import MaskablePPO
+from sb3_contrib.common.maskable.utils import is_masking_supported
 from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.utils import explained_variance
 from torch.nn import functional as F
 
-from forl_ma.agents.forecast_buffer import ForecastDictRolloutBuffer, ForecastRolloutBuffer
+from forl_ma.agents.forecast_buffer import (
+    ForecastDictRolloutBuffer,
+    ForecastRolloutBuffer,
+    MaskableForecastDictRolloutBuffer,
+    MaskableForecastRolloutBuffer,
+)
 from forl_ma.agents.loss_conditioning import executed_entropy, forecast_loss
 from forl_ma.agents.policies import FORL_POLICY_ALIASES
 from forl_ma.forl.layout import ActionLayout
@@ -155,18 +175,42 @@ class _ForecastLossMixin:
         self.layout = ActionLayout.from_augmented(self.action_space, self.horizon)
         if getattr(self, "_default_buffer", True):
             dict_obs = isinstance(self.observation_space, spaces.Dict)
-            self.rollout_buffer_class = ForecastDictRolloutBuffer if dict_obs else ForecastRolloutBuffer
-        if issubclass(self.rollout_buffer_class, (ForecastRolloutBuffer, ForecastDictRolloutBuffer)):
+            if self.layout.discrete:  # stores masks (all ones without them); same samples otherwise
+                self.rollout_buffer_class = (
+                    MaskableForecastDictRolloutBuffer if dict_obs else MaskableForecastRolloutBuffer
+                )
+            else:
+                self.rollout_buffer_class = ForecastDictRolloutBuffer if dict_obs else ForecastRolloutBuffer
+        if issubclass(self.rollout_buffer_class, _FORECAST_BUFFERS):
             self.rollout_buffer_kwargs = {**(self.rollout_buffer_kwargs or {}), "horizon": self.horizon}
         super()._setup_model()
 
+    def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps: int) -> bool:
+        """SB3's rollout loop, or sb3-contrib's masked one (``MaskablePPO.collect_rollouts``) when
+        the buffer stores masks and ``env`` answers ``action_masks``."""
+        if getattr(rollout_buffer, "has_masks", None) is not None and is_masking_supported(env):
+            return MaskablePPO.collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps)  # type: ignore[arg-type]
+        return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)  # type: ignore[misc]
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = False, action_masks=None):
+        """SB3's ``predict``; ``action_masks`` (one flat row of L·n per observation, see
+        :mod:`forl_ma.agents.masking`) forbid choices as in sb3-contrib's ``MaskablePPO.predict``."""
+        if action_masks is None:
+            return super().predict(observation, state, episode_start, deterministic)  # type: ignore[misc]
+        return self.policy.predict(observation, state, episode_start, deterministic, action_masks=action_masks)
+
     def _evaluate(self, rollout_data, actions):
         """(values, log_prob, entropy, distribution); the entropy bonus covers the heads that
-        ``entropy_heads`` names (computed once, for those heads only)."""
+        ``entropy_heads`` names (computed once, for those heads only); under the rollout's
+        action masks when it had any."""
         executed = self.entropy_heads == "executed"
+        masks = rollout_data.action_masks if getattr(self.rollout_buffer, "has_masks", False) else None
         if hasattr(self.policy, "evaluate_with_distribution"):
             return self.policy.evaluate_with_distribution(
-                rollout_data.observations, actions, executed_layout=self.layout if executed else None
+                rollout_data.observations,
+                actions,
+                executed_layout=self.layout if executed else None,
+                **({} if masks is None else {"action_masks": masks}),
             )
         values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
         distribution = self.policy.get_distribution(rollout_data.observations)
@@ -194,6 +238,14 @@ class _ForecastLossMixin:
             self.logger.record("train/forecast_loss", float(np.mean(stats["forecast_loss"])))
             for k, v in enumerate(th.stack(stats["per_k"]).mean(dim=0).tolist(), start=1):
                 self.logger.record(f"train/forecast_loss_k{k}", v)
+
+
+_FORECAST_BUFFERS = (
+    ForecastRolloutBuffer,
+    ForecastDictRolloutBuffer,
+    MaskableForecastRolloutBuffer,
+    MaskableForecastDictRolloutBuffer,
+)
 
 
 def _new_stats() -> dict:

@@ -29,6 +29,7 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
 
 from forl_ma.agents.env_runner import EnvFactory, group_by_spaces
+from forl_ma.agents.masking import MASKS_METHOD, SlotMasks
 from forl_ma.agents.partners import PartnerSpec, describe_partner
 from forl_ma.agents.vec_env import partner_kwargs
 from forl_ma.agents.workers import WorkerPool
@@ -114,6 +115,7 @@ class GroupedVecEnv:
         self.n_env_copies = len(descs)
         self._names = list(self.groups)
         self._render_mode = descs[0]["render_mode"]
+        self._action_masking = any(d.get("action_masking", False) for d in descs)
         self._env_seeds: list[int] | None = None
         self._options: dict | None = None
         self._lock = threading.RLock()  # one pool user at a time (group threads share it)
@@ -271,7 +273,9 @@ class GroupVecEnv(VecEnv):
     """One group's SB3 ``VecEnv`` view of a :class:`GroupedVecEnv` (built by it, not by users).
 
     ``reset``/``step`` wait until every group has submitted (see :func:`learn_groups`);
-    ``seed``/``set_options``/``close`` act on the shared env copies.
+    ``seed``/``set_options``/``close`` act on the shared env copies. Action masks of the group's
+    slots are answered as :class:`~forl_ma.agents.vec_env.ParallelVecEnv` does
+    (``env_method("action_masks")``, :meth:`action_masks`; see :mod:`forl_ma.agents.masking`).
     """
 
     def __init__(self, owner: GroupedVecEnv, group: str, observation_space, action_space):
@@ -282,6 +286,16 @@ class GroupVecEnv(VecEnv):
         n = owner.n_env_copies * len(self.agents)
         self.slot_agents = [(e, a) for e in range(owner.n_env_copies) for a in self.agents]
         super().__init__(n, observation_space, action_space)
+        self._masks = SlotMasks(action_space, owner._action_masking, n)
+
+    @property
+    def action_masking(self) -> bool:
+        """The group's actions are masked (the env reports masks, the space is discrete)."""
+        return self._masks.enabled
+
+    def action_masks(self) -> np.ndarray:
+        """Masks of every slot's current observation, (num_envs, n or sum(nvec)) bool."""
+        return self._masks.current()
 
     def seed(self, seed: int | None = None) -> list[int | None]:
         seeds: list[int | None] = list(self.owner.seed(seed))
@@ -293,6 +307,7 @@ class GroupVecEnv(VecEnv):
     def reset(self) -> np.ndarray:
         obs, infos = self.owner._submit(self.group, "reset", None)
         self.reset_infos = infos
+        self._masks.update(infos)
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -302,7 +317,9 @@ class GroupVecEnv(VecEnv):
         if self._actions is None:
             raise RuntimeError("step_async must come before step_wait")
         actions, self._actions = self._actions, None
-        return self.owner._submit(self.group, "step", actions)
+        result = self.owner._submit(self.group, "step", actions)
+        self._masks.update(result[3])
+        return result
 
     def close(self) -> None:
         self.owner.close()
@@ -320,12 +337,19 @@ class GroupVecEnv(VecEnv):
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
         if attr_name == "render_mode" and not hasattr(self, "num_envs"):
             return [self.owner._render_mode] * (self.owner.n_env_copies * len(self.agents))
+        if attr_name == MASKS_METHOD:  # sb3-contrib's is_masking_supported: answered here
+            self._masks.current()
+            return [self.action_masks for _ in self._envs(indices)]
         return self.owner._call("get_attr", (attr_name,), self._envs(indices))
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
         self.owner._call("set_attr", (attr_name, value), self._envs(indices))
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        if method_name == MASKS_METHOD:  # sb3-contrib's get_action_masks: from the last infos
+            return self._masks.rows(
+                range(self.num_envs) if indices is None else [indices] if isinstance(indices, int) else indices
+            )
         return self.owner._call("env_method", (method_name, method_args, method_kwargs), self._envs(indices))
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import copy
 import importlib
+import inspect
 import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -34,6 +35,8 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.policies import BasePolicy
+
+from forl_ma.agents.masking import info_masks
 
 #: What a user may pass as one agent's (or one group's) partner policy; see the module docstring.
 PartnerSpec = Any
@@ -106,6 +109,8 @@ class PolicyPartner:
     def __init__(self, policy: BasePolicy, deterministic: bool = True):
         self.policy = policy.to("cpu")
         self.deterministic = deterministic
+        #: a masked policy (sb3-contrib's, FoRL's) acts under ``info["action_mask"]``
+        self._masked = "action_masks" in inspect.signature(self.policy.predict).parameters
 
     def check_spaces(self, agent: str, obs_space: spaces.Space, action_space: spaces.Space) -> None:
         """Raise ``ValueError`` naming ``agent`` if the policy was trained on other spaces."""
@@ -116,6 +121,10 @@ class PolicyPartner:
             )
 
     def act(self, obs: Any, info: Mapping[str, Any]) -> Any:
+        masks = info_masks([info], self.policy.action_space) if self._masked else None
+        if masks is not None:
+            action, _ = self.policy.predict(obs, deterministic=self.deterministic, action_masks=masks[0])
+            return action
         action, _ = self.policy.predict(obs, deterministic=self.deterministic)
         return action
 

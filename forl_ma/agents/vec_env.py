@@ -18,6 +18,12 @@ Monitor-style ``"episode"`` entry ({"r": return, "l": length, "t": wall s}); ``i
 and ``["env_index"]`` name the slot. An agent that leaves before the rest of its env is done
 keeps its slot "dead" until the env ends: zero observation, zero reward, ``done=True`` every
 step (no bootstrapping, no episode entry), ``infos[i]["dead"] = True``.
+
+Action masks (:mod:`forl_ma.agents.masking`): when the env declares ``action_masking``, the
+masks of every slot's current observation come from the last step's infos and are answered
+here, sb3-contrib style, without a call into the env copies: ``env_method("action_masks")``
+(one flat row per slot), :meth:`ParallelVecEnv.action_masks` ((num_envs, size) bool) and
+``has_attr("action_masks")``. An env without masks pays nothing and ``has_attr`` says False.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from forl_ma.agents.env_runner import EnvFactory
+from forl_ma.agents.masking import MASKS_METHOD, SlotMasks
 from forl_ma.agents.partners import PartnerSpec, describe_partner, to_wire
 from forl_ma.agents.workers import WorkerError, WorkerPool
 
@@ -124,6 +131,21 @@ class ParallelVecEnv(VecEnv):
         self._env_seeds: list[int] | None = None
         self._actions: np.ndarray | None = None
         super().__init__(len(self.slot_agents), obs_space, act_space)
+        self._masks = SlotMasks(act_space, any(d.get("action_masking", False) for d in descs), self.num_envs)
+
+    @property
+    def action_masking(self) -> bool:
+        """The slots' actions are masked: the env reports ``action_mask`` and the action space is
+        Discrete or MultiDiscrete."""
+        return self._masks.enabled
+
+    def action_masks(self) -> np.ndarray:
+        """Masks of every slot's current observation, (num_envs, n or sum(nvec)) bool.
+
+        Raises:
+            AttributeError: the env reports no masks (see :attr:`action_masking`).
+        """
+        return self._masks.current()
 
     def grouping(self) -> dict:
         """``{"groups": {"agents": [trained agents]}, "partners": {agent: description}}``
@@ -157,6 +179,7 @@ class ParallelVecEnv(VecEnv):
             obs.append(o)
             for k, info in enumerate(infos):
                 self.reset_infos[self._env_slices[e].start + k] = info
+        self._masks.update(self.reset_infos)
         return np.concatenate(obs)
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -175,6 +198,7 @@ class ParallelVecEnv(VecEnv):
             for info in env_infos:
                 info["env_index"] = e
                 infos.append(info)
+        self._masks.update(infos)
         return obs, rewards, dones, infos
 
     def close(self) -> None:
@@ -195,12 +219,17 @@ class ParallelVecEnv(VecEnv):
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
         if attr_name == "render_mode" and not hasattr(self, "num_envs"):
             return [self._render_mode] * len(self.slot_agents)
+        if attr_name == MASKS_METHOD:  # sb3-contrib's is_masking_supported: answered here
+            self._masks.current()
+            return [self.action_masks for _ in self._get_indices(indices)]
         return self._call_envs("get_attr", (attr_name,), indices)
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
         self._call_envs("set_attr", (attr_name, value), indices)
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
+        if method_name == MASKS_METHOD:  # sb3-contrib's get_action_masks: from the last infos
+            return self._masks.rows(self._get_indices(indices))
         return self._call_envs("env_method", (method_name, method_args, method_kwargs), indices)
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:

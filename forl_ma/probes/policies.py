@@ -16,11 +16,17 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
+from sb3_contrib.common.maskable.distributions import (
+    MaskableCategoricalDistribution,
+    MaskableMultiCategoricalDistribution,
+)
 from stable_baselines3.common.distributions import (
     CategoricalDistribution,
     DiagGaussianDistribution,
     MultiCategoricalDistribution,
 )
+
+from forl_ma.agents.masking import info_masks
 
 __all__ = [
     "PolicyOutput",
@@ -86,6 +92,9 @@ class SB3Policy(ProbePolicy):
     the actor's last hidden layer activations
     ``policy.mlp_extractor.forward_actor(policy.extract_features(obs, policy.pi_features_extractor))``.
     Parameter sharing: the same object serves every agent; recording batches the agents.
+    A masked model (sb3-contrib's ``MaskablePPO``, the FoRL learners) acts under the
+    ``action_mask`` of each row's info (:mod:`forl_ma.agents.masking`), so it never proposes a
+    forbidden action and its reported probabilities are the masked ones.
     """
 
     markov = True
@@ -111,10 +120,15 @@ class SB3Policy(ProbePolicy):
                 feats = feats[0]
             latent = pol.mlp_extractor.forward_actor(feats)
             dist = pol._get_action_dist_from_latent(latent)
+            masks = info_masks(infos, pol.action_space) if hasattr(dist, "apply_masking") else None
+            if masks is not None:
+                dist.apply_masking(masks)
             actions = dist.get_actions(deterministic=self.deterministic).cpu().numpy()
             probs = mean = None
-            if isinstance(dist, CategoricalDistribution):
+            if isinstance(dist, (CategoricalDistribution, MaskableCategoricalDistribution)):
                 probs = dist.distribution.probs.cpu().numpy()
+            elif isinstance(dist, MaskableMultiCategoricalDistribution):
+                probs = np.stack([d.probs.cpu().numpy() for d in dist.distributions], axis=1)
             elif isinstance(dist, MultiCategoricalDistribution):
                 joint = getattr(dist, "joint", None)  # forl_ma's batched (B, L, n) head
                 if joint is not None:

@@ -12,7 +12,9 @@ temporary name and renamed, so an interrupted run (Ctrl-C or SIGTERM) leaves com
 only: ``run.json`` then says ``"status": "interrupted"`` and the last checkpoint holds the
 policy as it was at the last rollout boundary; :func:`resume` continues it.
 
-Methods (paper section 4): see :mod:`forl_ma.runs.config`.
+Methods (paper section 4): see :mod:`forl_ma.runs.config`. On an env that reports action
+masks (``action_masking``, :mod:`forl_ma.agents.masking`) method ``ppo`` trains sb3-contrib's
+``MaskablePPO`` and the FoRL methods mask their executed slot; see :func:`model_class`.
 
 Determinism: a seed fixes the env seeds (env copy i resets with ``seed + i``), the action
 sampling and the network initialisation, so two runs with the same config on the same machine
@@ -31,6 +33,7 @@ import time
 from pathlib import Path
 
 import torch as th
+from sb3_contrib import MaskablePPO
 from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.callbacks import CallbackList
 
@@ -38,7 +41,7 @@ from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.envs.spec import build_env
 from forl_ma.runs.callbacks import ForecastMetricsCallback
-from forl_ma.runs.checkpoint import capture, load_checkpoint, load_sb3_zip, read_snapshot, restore
+from forl_ma.runs.checkpoint import capture, load_checkpoint, load_sb3_zip, read_snapshot, read_state, restore
 from forl_ma.runs.config import RunConfig, load_config
 from forl_ma.runs.run_folder import (
     CheckpointCallback,
@@ -73,16 +76,30 @@ def build_vec_env(config: RunConfig) -> ParallelVecEnv:
     return ParallelVecEnv([make] * int(config.algo.n_envs or 1), subprocess=bool(config.algo.subprocess))
 
 
-def model_class(config: RunConfig):
-    """SB3's PPO/A2C for method ``ppo``; FoRLPPO/FoRLA2C for the FoRL methods."""
+def model_class(config: RunConfig, masked: bool = False):
+    """SB3's PPO/A2C for method ``ppo`` (sb3-contrib's ``MaskablePPO`` when ``masked``: the env
+    reports action masks); FoRLPPO/FoRLA2C for the FoRL methods (they honour masks themselves).
+
+    Raises:
+        ValueError: plain A2C on a masked env (sb3-contrib has no masked A2C).
+    """
     if not config.forl:
-        return PPO if config.algo.algo == "ppo" else A2C
+        if config.algo.algo == "ppo":
+            return MaskablePPO if masked else PPO
+        if masked:
+            raise ValueError(
+                "the env reports action masks, which plain A2C cannot honour (sb3-contrib has no masked A2C); "
+                "use algo 'ppo' (MaskablePPO) or a FoRL method (FoRL-A2C honours masks)"
+            )
+        return A2C
     return FoRLPPO if config.algo.algo == "ppo" else FoRLA2C
 
 
-def build_model(config: RunConfig, vec_env, tensorboard_log: str | None = None):
+def build_model(config: RunConfig, vec_env, tensorboard_log: str | None = None, masked: bool | None = None):
     """The learner of ``config`` on ``vec_env``: its SB3 options, network and seed; the FoRL
-    learners also get L, β (``config.forecast``), λ and the entropy heads (``config.loss``)."""
+    learners also get L, β (``config.forecast``), λ and the entropy heads (``config.loss``).
+    ``masked`` (default: ``vec_env.action_masking``) picks the masked plain learner."""
+    masked = bool(getattr(vec_env, "action_masking", False)) if masked is None else masked
     common = dict(
         seed=config.algo.seed,
         policy_kwargs=dict(net_arch=list(config.algo.net_arch)),
@@ -90,8 +107,8 @@ def build_model(config: RunConfig, vec_env, tensorboard_log: str | None = None):
         **config.algo.kwargs,
     )
     if not config.forl:
-        return model_class(config)("MlpPolicy", vec_env, **common)
-    return model_class(config)(
+        return model_class(config, masked)("MlpPolicy", vec_env, **common)
+    return model_class(config, masked)(
         "MlpPolicy",
         vec_env,
         horizon=config.forecast.horizon,
@@ -199,8 +216,9 @@ def _train_in(folder: RunFolder, config: RunConfig, progress_bar, print_every_s,
         vec_env = build_vec_env(config)
         if checkpoint is not None:
             resumed_from = read_snapshot(checkpoint)
+            masked = bool(getattr(vec_env, "action_masking", False))
             model = load_checkpoint(
-                checkpoint, lambda env: build_model(config, env, tensorboard_log=str(run_dir / "tb"))
+                checkpoint, lambda env: build_model(config, env, tensorboard_log=str(run_dir / "tb"), masked=masked)
             )
             model.set_env(vec_env)
             vec_env.seed(config.algo.seed + model.num_timesteps)  # episodes restart here (env state is not stored)
@@ -370,7 +388,8 @@ def load_run(run_dir: str | Path, device: str = "cpu", trust_pickle: bool = Fals
     config = read_run_config(run_dir, trust_pickle=trust_pickle)
     checkpoint = latest_checkpoint(run_dir)
     if checkpoint is not None:
-        model = load_checkpoint(checkpoint, lambda env: build_model(config, env))
+        masked = read_state(checkpoint)["class"] == MaskablePPO.__name__
+        model = load_checkpoint(checkpoint, lambda env: build_model(config, env, masked=masked))
         model.policy.to(device)
         return config, model
     if (run_dir / "model.zip").exists():

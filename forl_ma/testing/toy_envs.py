@@ -45,6 +45,7 @@ class ToyEnv(ParallelEnv):
         self.length = length
         self.render_mode = None
         self.action_mask = None if action_mask is None else np.asarray(action_mask, dtype=np.int8)
+        self.action_masking = action_mask is not None  # infos carry "action_mask" (forl_ma.agents.masking)
         self._obs = {a: spaces.Box(-100, 100, (2,), np.float32) for a in agents}
         self._act = {
             a: (spaces.Discrete(3) if a.startswith("d") else spaces.Box(-1, 1, (2,), np.float32)) for a in agents

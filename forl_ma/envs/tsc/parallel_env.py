@@ -179,6 +179,12 @@ class TSCParallelEnv(ParallelEnv):
         return self._act_spaces[agent]
 
     @property
+    def action_masking(self) -> bool:
+        """Whether infos carry ``action_mask`` (the timings can forbid an action: ``min_green > 0``
+        or yellow + all-red longer than ``delta_t``); trainers then use masked learners."""
+        return self._masking
+
+    @property
     def route_file(self) -> str:
         """The route file SUMO reads (given, or generated from ``demand``)."""
         return self.files.route_file
