@@ -10,6 +10,7 @@ from sb3_contrib import MaskablePPO
 from stable_baselines3.common.callbacks import BaseCallback
 
 from forl_ma.agents.forl_ppo import FoRLA2C, FoRLPPO
+from forl_ma.agents.groups import GroupedVecEnv, learn_groups
 from forl_ma.agents.vec_env import ParallelVecEnv
 from forl_ma.envs.spec import build_env
 from forl_ma.forl import FoRLWrapper
@@ -168,3 +169,27 @@ def test_masked_ppo_checkpoint_resumes_as_maskable_ppo(tmp_path, monkeypatch):
     resume(tmp_path / "run", print_every_s=None)
     assert status(tmp_path / "run") == "finished"
     assert load_run(tmp_path / "run")[1].num_timesteps == 768
+
+
+def _masked_two_kinds():
+    """Discrete agents d0, d1 whose middle choice is forbidden and a Box agent c0, all FoRL."""
+    return FoRLWrapper(ToyEnv(length=6, agents=("d0", "d1", "c0"), action_mask=[1, 0, 1]), horizon=2)
+
+
+def test_masks_flow_through_grouped_vec_envs_and_box_groups_stay_unmasked():
+    """One policy per group (GroupedVecEnv/learn_groups): the discrete group trains masked and
+    never executes the forbidden action; the Box group has no masks at all."""
+    genv = GroupedVecEnv([_masked_two_kinds, _masked_two_kinds], groups="auto")
+    try:
+        discrete, box = genv.vec_envs["d"], genv.vec_envs["c"]
+        assert discrete.action_masking and not box.action_masking and not box.has_attr("action_masks")
+        models = {
+            g: FoRLPPO("MlpPolicy", v, horizon=2, seed=0, n_steps=16, batch_size=16) for g, v in genv.vec_envs.items()
+        }
+        learn_groups(models, 96)
+        assert discrete.env_method("action_masks")[0].tolist() == [True, False, True, True, True, True]
+        assert models["d"].rollout_buffer.has_masks and not hasattr(models["c"].rollout_buffer, "has_masks")
+        assert (models["d"].rollout_buffer.actions[..., 0] != 1).all()  # executed slot: never the masked 1
+        assert (models["d"].rollout_buffer.actions[..., 1] == 1).any()  # forecast slot: unmasked
+    finally:
+        genv.close()
