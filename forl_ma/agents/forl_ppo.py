@@ -210,7 +210,7 @@ class _ForecastLossMixin:
                 rollout_data.observations,
                 actions,
                 executed_layout=self.layout if executed else None,
-                **({} if masks is None else {"action_masks": masks}),
+                action_masks=masks,
             )
         values, log_prob, entropy = self.policy.evaluate_actions(rollout_data.observations, actions)
         distribution = self.policy.get_distribution(rollout_data.observations)
