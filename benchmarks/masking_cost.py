@@ -97,7 +97,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--envs", nargs="*", default=list(ENVS))
+    parser.add_argument("--scale", type=float, default=1.0, help="timed steps × this (e.g. 0.5 on a loaded machine)")
     args = parser.parse_args()
+    for cfg in ENVS.values():
+        cfg["steps"] = max(cfg["n_steps"], int(cfg["steps"] * args.scale))
     contenders = ("before", "default", "always masked")
     for name in args.envs:
         for forl in (True, False):
