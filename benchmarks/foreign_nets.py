@@ -168,8 +168,10 @@ def scenarios(names: list[str] | None) -> tuple[list[Scenario], list[str]]:
                 found.append(read_sumocfg(game / cfg, f"game {name}"))
             else:
                 notes.append(f"game {name}: {cfg} not shipped")
-    if names:
-        found = [s for s in found if s.name in names or s.name.split(" ", 1)[-1] in names]
+    if names:  # in the order given
+        by_name = {key: s for s in found for key in (s.name, s.name.split(" ", 1)[-1])}
+        notes += [f"{n}: unknown network" for n in names if n not in by_name]
+        found = [by_name[n] for n in names if n in by_name]
     return found, notes
 
 

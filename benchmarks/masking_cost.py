@@ -61,8 +61,8 @@ class AllOnesMasks(VecEnvWrapper):
 
 
 ENVS = {
-    "lunarlander_v0": dict(kwargs={}, n_envs=8, subprocess=False, steps=4096, n_steps=256),
-    "intersection_v0": dict(kwargs={"episode_seconds": 300}, n_envs=1, subprocess=True, steps=1024, n_steps=256),
+    "lunarlander_v0": dict(kwargs={}, n_envs=4, subprocess=False, steps=2048, n_steps=128),
+    "intersection_v0": dict(kwargs={"episode_seconds": 300}, n_envs=1, subprocess=True, steps=512, n_steps=128),
 }
 
 
