@@ -188,7 +188,7 @@ class _ForecastLossMixin:
     def collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps: int) -> bool:
         """SB3's rollout loop, or sb3-contrib's masked one (``MaskablePPO.collect_rollouts``) when
         the buffer stores masks and ``env`` answers ``action_masks``."""
-        if getattr(rollout_buffer, "has_masks", None) is not None and is_masking_supported(env):
+        if getattr(rollout_buffer, "has_masks", None) is not None and _answers_masks(env):
             return MaskablePPO.collect_rollouts(self, env, callback, rollout_buffer, n_rollout_steps)  # type: ignore[arg-type]
         return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)  # type: ignore[misc]
 
@@ -238,6 +238,15 @@ class _ForecastLossMixin:
             self.logger.record("train/forecast_loss", float(np.mean(stats["forecast_loss"])))
             for k, v in enumerate(th.stack(stats["per_k"]).mean(dim=0).tolist(), start=1):
                 self.logger.record(f"train/forecast_loss_k{k}", v)
+
+
+def _answers_masks(env) -> bool:
+    """sb3-contrib's ``is_masking_supported``; False for a vec env that cannot answer ``has_attr``
+    (SuperSuit's ``ConcatVecEnv`` has none)."""
+    try:
+        return is_masking_supported(env)
+    except AttributeError:
+        return False
 
 
 _FORECAST_BUFFERS = (
