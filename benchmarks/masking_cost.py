@@ -49,6 +49,9 @@ class AllOnesMasks(VecEnvWrapper):
     def step_wait(self):
         return self.venv.step_wait()
 
+    def has_attr(self, attr_name: str) -> bool:
+        return attr_name == MASKS_METHOD or self.venv.has_attr(attr_name)
+
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
         if attr_name == MASKS_METHOD:
             return [None] * self.num_envs
