@@ -124,10 +124,18 @@ def space_from_json(data: dict) -> spaces.Space:
 
 class SpacesEnv(VecEnv):
     """A vec env that only carries spaces: lets a model be built (network shapes) without
-    starting a simulator. Stepping or resetting it is an error."""
+    starting a simulator. Stepping or resetting it is an error. ``action_masking`` says whether
+    the stored model was a masked learner (the model builders read it, as from a real vec env)."""
 
-    def __init__(self, observation_space: spaces.Space, action_space: spaces.Space, num_envs: int = 1):
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        num_envs: int = 1,
+        action_masking: bool = False,
+    ):
         super().__init__(num_envs, observation_space, action_space)
+        self.action_masking = action_masking
 
     def _unusable(self, *args, **kwargs):
         raise RuntimeError("SpacesEnv only describes spaces; give the model a real env (model.set_env)")
@@ -332,6 +340,7 @@ def load_checkpoint(directory: str | Path, build: Callable[[VecEnv], Any], with_
         space_from_json(snap.state["observation_space"]),
         space_from_json(snap.state["action_space"]),
         int(snap.state.get("n_envs", 1)),
+        action_masking=snap.state.get("class") == "MaskablePPO",  # a plain learner on a masked env
     )
     model = build(env)
     restore(model, snap)
