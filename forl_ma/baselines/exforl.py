@@ -162,7 +162,17 @@ class ExFoRLPolicy(FoRLActorCriticPolicy):
             return self.action_dist.proba_distribution_parts(executed, forecast, self.log_std)
         return self.action_dist.proba_distribution_parts(executed, forecast)
 
-    def get_distribution(self, obs):
+    def get_distribution(self, obs, action_masks=None):
+        """The joint distribution of ``obs`` (policy head and forecaster heads).
+
+        Raises:
+            ValueError: ``action_masks`` given: ExFoRL's distributions are not maskable yet.
+        """
+        if action_masks is not None:
+            raise ValueError(
+                "ExFoRL does not honour action masks yet (its joint distribution is not maskable); "
+                "on an env with action masks use a FoRL method or PPO"
+            )
         features = self.extract_features(obs)
         pi_features = features[0] if isinstance(features, tuple) else features
         return self._get_action_dist_from_latent(self.mlp_extractor.forward_actor(pi_features))
