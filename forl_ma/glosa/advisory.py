@@ -76,6 +76,30 @@ def _cruise_speed_for(speed: float, distance: float, tau: float, a_max: float) -
     return v + 2.0 * gap / (tau + math.sqrt(max(tau * tau - 2.0 * gap / a, 0.0)))
 
 
+def earlier_green_speed(v: float, d: float, tl, tau_min: float, t_arr: int, v_max: float, a_max: float) -> float | None:
+    """Algorithm 1, step 2: the speed that reaches the stop line in the earliest green second
+    before the cruise arrival ``t_arr`` that the vehicle can still reach (τ ≥ ``tau_min``).
+
+    Args:
+        v: speed [m/s]. d: distance to the stop line [m]. tl: passable timeline, 1 per green
+            second from now (a list of 0/1). tau_min: earliest possible arrival [s].
+        t_arr: second of the arrival at constant speed. v_max [m/s], a_max [m/s²].
+    Returns:
+        the advised speed [m/s], or None when no earlier green is reachable.
+    """
+    j_lo = max(0, math.floor(tau_min)) if tau_min < t_arr else t_arr
+    if j_lo >= t_arr:
+        return None
+    try:
+        j = tl.index(1, j_lo, t_arr)
+    except ValueError:
+        return None
+    tau = max(float(j), tau_min)
+    if tau <= tau_min:
+        return v_max
+    return min(v_max, _cruise_speed_for(v, d, tau, a_max))
+
+
 def advisory(
     speed: float,
     distance: float,
@@ -168,17 +192,9 @@ def advisory_unchecked(
 
     # 2. fastest feasible earlier green
     tau_min = min_arrival_time(v, d, v_max, a_max)
-    j_lo = max(0, math.floor(tau_min)) if tau_min < t_arr else t_arr
-    if j_lo < t_arr:
-        try:
-            j = tl.index(1, j_lo, t_arr)
-        except ValueError:
-            j = None
-        if j is not None:
-            tau = max(float(j), tau_min)
-            if tau <= tau_min:
-                return v_max
-            return min(v_max, _cruise_speed_for(v, d, tau, a_max))
+    earlier = earlier_green_speed(v, d, tl, tau_min, t_arr, v_max, a_max)
+    if earlier is not None:
+        return earlier
 
     if tl[t_arr] == 0:
         # 3. arrival at red: next known green, else the end of the known red

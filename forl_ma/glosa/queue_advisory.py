@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 
-from forl_ma.glosa.advisory import STOPPED_SPEED, _cruise_speed_for, advisory_unchecked, min_arrival_time
+from forl_ma.glosa.advisory import STOPPED_SPEED, advisory_unchecked, earlier_green_speed, min_arrival_time
 
 __all__ = [
     "ADVISORY_FLAGS",
@@ -182,17 +182,9 @@ def queue_aware_advisory(
     if t_arr > horizon:
         return v_max
     if not earliest_arrival:  # Algorithm 1's earlier greens (τ_min is the earliest: none then)
-        j_lo = max(0, math.floor(tau_min)) if tau_min < t_arr else t_arr
-        if j_lo < t_arr:
-            try:
-                j = tl.index(1, j_lo, t_arr)
-            except ValueError:
-                j = None
-            if j is not None:
-                tau = max(float(j), tau_min)
-                if tau <= tau_min:
-                    return v_max
-                return min(v_max, _cruise_speed_for(v, d, tau, a_max))
+        earlier = earlier_green_speed(v, d, tl, tau_min, t_arr, v_max, a_max)
+        if earlier is not None:
+            return earlier
     if tl[t_arr] == 1:
         return v_max if release_on_green else float(min(v, v_max))
     try:
