@@ -128,11 +128,20 @@ def test_killed_sweep_resumes_without_repeating_finished_trials(tmp_path):
     finished = [t.id for t in trials if (trial_dir(out, t.id) / "result.json").exists()]
     before = _mtimes(out, finished)
     killed = [i for i in mid if i not in finished]
+    # a trial may be killed after its training finished but before its evaluation wrote
+    # result.json: then it is only evaluated again, not retrained
+    trained = {
+        i: json.loads((trial_dir(out, i) / "run" / "run.json").read_text())["status"] in ("completed", "finished")
+        for i in killed
+    }
     assert cli_main(["sweep", str(spec), "--out", str(out), "--jobs", "2"]) == 0
     assert _mtimes(out, finished) == before  # finished trials were not run again
-    for tid in killed:  # a trial killed mid-training continued from its checkpoint
+    for tid in killed:
         starts = json.loads((trial_dir(out, tid) / "run" / "run.json").read_text())["starts"]
-        assert len(starts) == 2 and starts[1]["from_step"] >= 128
+        if trained[tid]:
+            assert len(starts) == 1  # not trained again
+        else:  # killed mid-training: continued from its checkpoint
+            assert len(starts) == 2 and starts[1]["from_step"] >= 128
     rows = json.loads((out / "results.json").read_text())
     assert sorted(r["id"] for r in rows) == sorted(t.id for t in trials)
     assert all(r["timesteps"] == 512 for r in rows)
