@@ -264,26 +264,40 @@ def _train_team(
         write_json_atomic(run_dir / "config.json", config.to_dict())
     folder.start(command=sys.argv, checkpoint_every=every, from_step=0)
     t0 = time.time()
-    try:
+    with _finished_on_error(folder):
         state = train_team_in(
             folder, config, plan, build_model, save_model_atomic, progress_bar, print_every_s, model, every
         )
         with signals_deferred():
             folder.finish(state, wall_s=round(time.time() - t0, 1))
+    _raise_if_interrupted(state, run_dir)
+    return run_dir
+
+
+@contextlib.contextmanager
+def _finished_on_error(folder: RunFolder):
+    """Record a run that an error or Ctrl-C ends before it recorded its own end: status
+    ``"interrupted"`` for KeyboardInterrupt, ``"failed"`` with the error otherwise (re-raised)."""
+    try:
+        yield
     except KeyboardInterrupt:
-        with contextlib.suppress(OSError):
-            folder.finish("interrupted")
+        if folder.record.get("status") == "running":  # e.g. during set-up: nothing trained yet
+            with contextlib.suppress(OSError):
+                folder.finish("interrupted")
         raise
     except Exception as exc:
         if folder.record.get("status") == "running":
             with contextlib.suppress(OSError):
                 folder.finish("failed", error=f"{type(exc).__name__}: {exc}")
         raise
+
+
+def _raise_if_interrupted(state: str, run_dir: Path) -> None:
+    """Ctrl-C during training: the run was saved; tell the caller how to resume it."""
     if state == "interrupted":
         raise KeyboardInterrupt(
             f"training interrupted; partial run saved in {run_dir} (resume: forl-ma train --resume {run_dir})"
         )
-    return run_dir
 
 
 def _train_in(
@@ -315,92 +329,79 @@ def _train_in(
     t0 = time.time()
     vec_env = None
     try:
-        resumed_from = None
-        vec_env = build_vec_env(config) if plan is None or plan.is_default else build_vec_env(config, plan)
-        if checkpoint is not None:
-            resumed_from = read_snapshot(checkpoint)
-            masked = bool(getattr(vec_env, "action_masking", False))
-            model = load_checkpoint(
-                checkpoint, lambda env: build_model(config, env, tensorboard_log=str(run_dir / "tb"), masked=masked)
-            )
-            model.set_env(vec_env)
-            vec_env.seed(config.algo.seed + model.num_timesteps)  # episodes restart here (env state is not stored)
-        elif model is None and folder.mode == "resume" and config.init_from:
-            _, model = load_run(config.init_from)  # a fine-tuning run killed before its first checkpoint
-            _apply_forl_weights(model, config)
-        if model is None:
-            model = build_model(config, vec_env, tensorboard_log=str(run_dir / "tb"))
-        elif checkpoint is None:
-            model.set_env(vec_env)
-        steps0 = model.num_timesteps
-        target = (
-            int(resumed_from.state["extra"].get("target_timesteps", steps0 + config.timesteps))
-            if resumed_from is not None
-            else steps0 + config.timesteps
-        )
-        folder.update(target_timesteps=target, timesteps=steps0)
-        callback = ForecastMetricsCallback(
-            run_dir, None if progress_bar else print_every_s, target, on_rollout=on_rollout, stop=stop
-        )
-        if resumed_from is not None:
-            callback.continue_from(resumed_from.state["extra"].get("metrics_rows", []))
-            write_csv_atomic(run_dir / "metrics.csv", callback.rows)
-            write_json_atomic(run_dir / "metrics.json", callback.rows)
-        checkpoints = CheckpointCallback(folder, every, callback, {"target_timesteps": target}, resumed_from)
-        try:
-            if target > steps0:
-                model.learn(
-                    target - steps0,
-                    callback=CallbackList([callback, checkpoints]),
-                    progress_bar=progress_bar,
-                    tb_log_name="run",
-                    reset_num_timesteps=steps0 == 0,
+        with _finished_on_error(folder):
+            resumed_from = None
+            vec_env = build_vec_env(config) if plan is None or plan.is_default else build_vec_env(config, plan)
+            if checkpoint is not None:
+                resumed_from = read_snapshot(checkpoint)
+                masked = bool(getattr(vec_env, "action_masking", False))
+                model = load_checkpoint(
+                    checkpoint, lambda env: build_model(config, env, tensorboard_log=str(run_dir / "tb"), masked=masked)
                 )
-            # SB3's learn returns early only when a callback asked it to (the hook or the event)
-            state = "stopped" if callback.stop_requested and model.num_timesteps < target else "completed"
-        except KeyboardInterrupt:
-            state = "interrupted"
-        with signals_deferred():
-            if state in ("interrupted", "stopped") and checkpoints.last is not None:
-                snapshot = checkpoints.last  # the last rollout boundary: weights, optimizer and counters agree
-                restore(model, snapshot)
-            else:
-                snapshot = capture(model, {"target_timesteps": target, "metrics_rows": list(callback.rows)})
-            wall = time.time() - t0
-            folder.save(snapshot, final=state == "completed")
-            try:
-                save_model_atomic(model, run_dir / "model.zip")
-            except OSError as exc:
-                raise CheckpointWriteError(
-                    exc.errno,
-                    f"could not write {run_dir / 'model.zip'} (SB3's copy; the "
-                    f"checkpoint was saved) ({exc.strerror or exc})",
-                ) from exc
-            folder.finish(
-                state,
-                timesteps=int(model.num_timesteps),
-                checkpoint_step=int(model.num_timesteps),
-                wall_s=round(wall, 1),
-                steps_per_s=round((model.num_timesteps - steps0) / max(wall, 1e-9), 1),
+                model.set_env(vec_env)
+                vec_env.seed(config.algo.seed + model.num_timesteps)  # episodes restart here (env state is not stored)
+            elif model is None and folder.mode == "resume" and config.init_from:
+                _, model = load_run(config.init_from)  # a fine-tuning run killed before its first checkpoint
+                _apply_forl_weights(model, config)
+            if model is None:
+                model = build_model(config, vec_env, tensorboard_log=str(run_dir / "tb"))
+            elif checkpoint is None:
+                model.set_env(vec_env)
+            steps0 = model.num_timesteps
+            target = (
+                int(resumed_from.state["extra"].get("target_timesteps", steps0 + config.timesteps))
+                if resumed_from is not None
+                else steps0 + config.timesteps
             )
-    except KeyboardInterrupt:
-        if state == "running":  # during set-up: nothing trained yet
-            state = "interrupted"
-            with contextlib.suppress(OSError):
-                folder.finish("interrupted")
-        raise
-    except Exception as exc:
-        if folder.record.get("status") == "running":
-            with contextlib.suppress(OSError):
-                folder.finish("failed", error=f"{type(exc).__name__}: {exc}")
-        raise
+            folder.update(target_timesteps=target, timesteps=steps0)
+            callback = ForecastMetricsCallback(
+                run_dir, None if progress_bar else print_every_s, target, on_rollout=on_rollout, stop=stop
+            )
+            if resumed_from is not None:
+                callback.continue_from(resumed_from.state["extra"].get("metrics_rows", []))
+                write_csv_atomic(run_dir / "metrics.csv", callback.rows)
+                write_json_atomic(run_dir / "metrics.json", callback.rows)
+            checkpoints = CheckpointCallback(folder, every, callback, {"target_timesteps": target}, resumed_from)
+            try:
+                if target > steps0:
+                    model.learn(
+                        target - steps0,
+                        callback=CallbackList([callback, checkpoints]),
+                        progress_bar=progress_bar,
+                        tb_log_name="run",
+                        reset_num_timesteps=steps0 == 0,
+                    )
+                # SB3's learn returns early only when a callback asked it to (the hook or the event)
+                state = "stopped" if callback.stop_requested and model.num_timesteps < target else "completed"
+            except KeyboardInterrupt:
+                state = "interrupted"
+            with signals_deferred():
+                if state in ("interrupted", "stopped") and checkpoints.last is not None:
+                    snapshot = checkpoints.last  # the last rollout boundary: weights, optimizer and counters agree
+                    restore(model, snapshot)
+                else:
+                    snapshot = capture(model, {"target_timesteps": target, "metrics_rows": list(callback.rows)})
+                wall = time.time() - t0
+                folder.save(snapshot, final=state == "completed")
+                try:
+                    save_model_atomic(model, run_dir / "model.zip")
+                except OSError as exc:
+                    raise CheckpointWriteError(
+                        exc.errno,
+                        f"could not write {run_dir / 'model.zip'} (SB3's copy; the "
+                        f"checkpoint was saved) ({exc.strerror or exc})",
+                    ) from exc
+                folder.finish(
+                    state,
+                    timesteps=int(model.num_timesteps),
+                    checkpoint_step=int(model.num_timesteps),
+                    wall_s=round(wall, 1),
+                    steps_per_s=round((model.num_timesteps - steps0) / max(wall, 1e-9), 1),
+                )
     finally:
         if vec_env is not None:
             vec_env.close()
-    if state == "interrupted":
-        raise KeyboardInterrupt(
-            f"training interrupted; partial run saved in {run_dir} (resume: forl-ma train --resume {run_dir})"
-        )
+    _raise_if_interrupted(state, run_dir)
     return run_dir
 
 
