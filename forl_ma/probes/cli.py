@@ -25,16 +25,9 @@ from forl_ma.probes.pipeline import probe_target, target_key
 from forl_ma.probes.report import ProbeConfig, format_table, write_report
 from forl_ma.probes.state_visitation import state_visitation_test
 from forl_ma.probes.transformer import TransformerConfig
-from forl_ma.utils.cli_args import json_object
+from forl_ma.utils.cli_args import json_object, positive_int
 
 __all__ = ["add_probe_parser", "run_probe"]
-
-
-def _positive(text: str) -> int:
-    v = int(text)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {v}")
-    return v
 
 
 def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
@@ -53,12 +46,12 @@ def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
     )
     p.add_argument("--env", default=None, help="env name or import path (needed for model zips and controllers)")
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON object of env options")
-    p.add_argument("--horizons", type=_positive, nargs="+", default=[2, 5, 10], help="forecast horizons h")
-    p.add_argument("--train", type=_positive, default=100_000, help="training transitions (env steps)")
-    p.add_argument("--val", type=_positive, default=50_000, help="validation transitions")
-    p.add_argument("--test", type=_positive, default=50_000, help="test transitions")
-    p.add_argument("--epochs", type=_positive, default=30, help="max training epochs per predictor")
-    p.add_argument("--patience", type=_positive, default=3, help="early-stopping patience (epochs)")
+    p.add_argument("--horizons", type=positive_int, nargs="+", default=[2, 5, 10], help="forecast horizons h")
+    p.add_argument("--train", type=positive_int, default=100_000, help="training transitions (env steps)")
+    p.add_argument("--val", type=positive_int, default=50_000, help="validation transitions")
+    p.add_argument("--test", type=positive_int, default=50_000, help="test transitions")
+    p.add_argument("--epochs", type=positive_int, default=30, help="max training epochs per predictor")
+    p.add_argument("--patience", type=positive_int, default=3, help="early-stopping patience (epochs)")
     p.add_argument("--max-train-seconds", type=float, default=None, help="wall-time cap per predictor")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--stochastic", action="store_true", help="record with sampled actions instead of the mode")
@@ -67,7 +60,7 @@ def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
     p.add_argument("--no-wmu", action="store_true")
     p.add_argument("--no-q", action="store_true")
     p.add_argument("--q-sigma", type=float, default=0.05, help="Q neighbourhood: noise of sigma x state std")
-    p.add_argument("--q-samples", type=_positive, default=2000)
+    p.add_argument("--q-samples", type=positive_int, default=2000)
     p.add_argument(
         "--trust-pickle",
         action="store_true",

@@ -17,15 +17,9 @@ from pathlib import Path
 
 from forl_ma.sweeps.runner import run_sweep
 from forl_ma.sweeps.spec import expand, load_sweep_spec
+from forl_ma.utils.cli_args import positive_int
 
 __all__ = ["add_sweep_parser", "run_sweep_command"]
-
-
-def _positive(text: str) -> int:
-    v = int(text)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {v}")
-    return v
 
 
 def add_sweep_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) -> argparse.ArgumentParser:
@@ -40,7 +34,7 @@ def add_sweep_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
     p.add_argument(
         "--out", default=None, help="sweep folder (default sweeps/<spec name>); an existing one is continued"
     )
-    p.add_argument("--jobs", type=_positive, default=None, help="local engine: CPUs to fill (default: all cores)")
+    p.add_argument("--jobs", type=positive_int, default=None, help="local engine: CPUs to fill (default: all cores)")
     p.add_argument(
         "--ray",
         default=None,

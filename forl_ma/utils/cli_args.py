@@ -6,6 +6,14 @@ import argparse
 import json
 
 
+def positive_int(text: str) -> int:
+    """An argparse type: an integer > 0 (e.g. ``--jobs 2``)."""
+    v = int(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {v}")
+    return v
+
+
 def json_object(text: str) -> dict:
     """Parse a JSON object given on the command line, e.g. ``'{"continuous": true}'``."""
     try:
