@@ -40,7 +40,8 @@ Smoke run (CI, ``tests/test_paper_tables.py``): ``python benchmarks/paper_tables
 runs every table at a toy size (one seed, a few hundred steps, tiny probes) and checks that the
 whole pipeline produces its files; its numbers mean nothing.
 
-Outputs go to ``--out`` (default ``results/paper_tables``): ``runs/<table>/<row>_s<seed>/``,
+Outputs go to ``--out`` (default ``results/paper_tables``): ``runs/<env>/<method>_s<seed>_<config hash>/``
+(one folder per training config, shared by the tables that train the same row),
 ``table<id>_<env>.md``, ``.csv``, ``_per_seed.csv`` and ``.png``.
 """
 
@@ -49,6 +50,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import dataclasses
+import hashlib
 import json
 import math
 import multiprocessing as mp
@@ -69,6 +71,7 @@ from forl_ma.runs.config import AlgoSpec, RunConfig
 from forl_ma.runs.evaluation import evaluate_policy
 from forl_ma.runs.run_folder import status
 from forl_ma.runs.training import load_run, read_run_config, train
+from forl_ma.sweeps.spec import trial_id
 from forl_ma.utils import write_csv_atomic, write_json_atomic
 
 HORIZONS = (2, 5, 10)
@@ -128,23 +131,20 @@ def run_row(job: dict) -> dict:
     """Train (or reuse), evaluate and probe one row for one seed; returns its result record."""
     row: Row = job["row"]
     run_dir = Path(job["run_dir"])
-    env = EnvSpec(job["env"], kwargs=job["env_kwargs"])
-    algo = AlgoSpec(seed=job["seed"], n_envs=job["n_envs"], kwargs=job["algo_kwargs"])
-    fields: dict[str, Any] = {"algo": algo, "timesteps": job["timesteps"]}
-    if row.terl is not None:
-        fields["terl"] = row.terl
-    config = RunConfig.for_method(row.method, env, forecast=row.forecast or None, loss=row.loss or None, **fields)
+    config = row_config(job)
     t0 = time.time()
     finished = (
         (run_dir / "run.json").exists()
         and status(run_dir) == "finished"
         and read_run_config(run_dir).to_dict() == config.resolved().to_dict()  # the same run, not another budget
     )
-    cached = run_dir / "table_result.json"
+    # one cache file per evaluation setting: Table 1 (probes) and 4a (perturbation) share runs
+    settings_id = hashlib.sha256(json.dumps(_eval_settings(job), sort_keys=True).encode()).hexdigest()[:8]
+    cached = run_dir / f"table_result_{settings_id}.json"
     if finished and cached.exists():  # evaluated and probed before with these settings: reuse
         previous = json.loads(cached.read_text())
         if previous.get("settings") == _eval_settings(job):
-            return previous
+            return {**previous, "row": row.label}
     if not finished:
         train(config, run_dir, print_every_s=None, overwrite=True, progress_bar=False)
     train_s = time.time() - t0
@@ -181,8 +181,23 @@ def run_row(job: dict) -> dict:
                 out[f"{key}({rec['h']})"] = rec[key]
             out["Q"], out["C"] = rec["Q"], rec["C"]
     out["settings"] = _eval_settings(job)
+    out["eval_s"] = round(time.time() - t0 - train_s, 1)
     write_json_atomic(cached, out, nan_as_null=True)
+    shown = {k: round(v, 3) for k, v in out.items() if k in ("r_env", "IF(5)", "SAP(5)") and isinstance(v, float)}
+    took = f"train {train_s:.0f} s, eval+probe {out['eval_s']:.0f} s"
+    print(f"[{row.label} seed {job['seed']}] {took} {shown}", flush=True)
     return out
+
+
+def row_config(job: dict) -> RunConfig:
+    """The training run of one row and seed (what its run folder holds)."""
+    row: Row = job["row"]
+    env = EnvSpec(job["env"], kwargs=job["env_kwargs"])
+    algo = AlgoSpec(seed=job["seed"], n_envs=job["n_envs"], kwargs=job["algo_kwargs"])
+    fields: dict[str, Any] = {"algo": algo, "timesteps": job["timesteps"]}
+    if row.terl is not None:
+        fields["terl"] = row.terl
+    return RunConfig.for_method(row.method, env, forecast=row.forecast or None, loss=row.loss or None, **fields)
 
 
 def _eval_settings(job: dict) -> dict:
@@ -289,7 +304,18 @@ def build_jobs(args, table: str, env: str, rows: list[Row]) -> list[dict]:
             steps = args.timesteps
             if row.method == "chunking":  # equal env steps: the learner counts chunks
                 steps = max(1, steps // int(row.forecast["horizon"]))
-            run_dir = Path(args.out) / "runs" / f"table{table}_{env}" / f"{_slug(row.label)}_s{seed}"
+            job = dict(
+                row=row,
+                env=env,
+                env_kwargs=env_kwargs,
+                seed=seed,
+                n_envs=args.n_envs,
+                algo_kwargs=args.algo_kwargs,
+                timesteps=steps,
+            )
+            # a run folder per training config (not per table): tables with the same row share it
+            run_id = trial_id(row_config(job), {})[:8]
+            run_dir = Path(args.out) / "runs" / env / f"{_slug(row.method)}_s{seed}_{run_id}"
             jobs.append(
                 dict(
                     row=row,

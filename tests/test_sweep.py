@@ -17,7 +17,7 @@ from forl_ma.cli import main as cli_main
 from forl_ma.runs.run_folder import latest_checkpoint
 from forl_ma.sweeps.results import summarise
 from forl_ma.sweeps.spec import SweepError, SweepSpec, expand, load_sweep_spec
-from forl_ma.sweeps.trial import trial_dir
+from forl_ma.sweeps.trial import trial_command, trial_dir
 
 BASE = {
     "env": "lunarlander_v0",
@@ -142,6 +142,10 @@ def test_killed_sweep_resumes_without_repeating_finished_trials(tmp_path):
             assert len(starts) == 1  # not trained again
         else:  # killed mid-training: continued from its checkpoint
             assert len(starts) == 2 and starts[1]["from_step"] >= 128
+    for t in trials:  # run.json names the command that reruns the trial, not the sweep's argv
+        record = json.loads((trial_dir(out, t.id) / "run" / "run.json").read_text())
+        assert record["command"] == trial_command(trial_dir(out, t.id))
+        assert record["command"][-2:] == ["forl_ma.sweeps.trial", str(trial_dir(out, t.id).resolve())]
     rows = json.loads((out / "results.json").read_text())
     assert sorted(r["id"] for r in rows) == sorted(t.id for t in trials)
     assert all(r["timesteps"] == 512 for r in rows)

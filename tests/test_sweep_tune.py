@@ -10,7 +10,7 @@ from forl_ma.runs.run_folder import status
 from forl_ma.runs.training import load_run
 from forl_ma.sweeps.runner import run_sweep
 from forl_ma.sweeps.spec import SweepSpec, expand
-from forl_ma.sweeps.trial import prepare_trial, trial_dir
+from forl_ma.sweeps.trial import prepare_trial, trial_command, trial_dir
 from tests.test_sweep import BASE
 
 ray = pytest.importorskip("ray", reason='the Ray engine needs the ray extra: pip install -e ".[ray]"')
@@ -38,6 +38,9 @@ def test_tune_runs_the_sweep_and_a_tune_stop_leaves_a_stopped_run(tmp_path, loca
         run = trial_dir(tmp_path / "sweep", tid) / "run"
         assert status(run) == "finished"
         assert len(json.loads((run / "metrics.json").read_text())) == 4  # one row per rollout
+        # the command that reruns the trial, not the Ray worker's command line
+        command = json.loads((run / "run.json").read_text())["command"]
+        assert command == trial_command(trial_dir(tmp_path / "sweep", tid))
     # run again: nothing is repeated
     again = run_sweep(spec, tmp_path / "sweep", ray="local", jobs=2)
     assert sorted(again["skipped"]) == sorted(out["trials"]) and not again["finished"]

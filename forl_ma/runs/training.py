@@ -31,6 +31,7 @@ import os
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import torch as th
@@ -186,6 +187,7 @@ def train(
     checkpoint_every: int | None = None,
     on_rollout: RolloutHook | None = None,
     stop: threading.Event | None = None,
+    command: Sequence[str] | None = None,
 ) -> Path:
     """Train one run into ``run_dir``; continue it if it is an unfinished run of the same config.
 
@@ -215,6 +217,9 @@ def train(
             event; also outside the main thread, where signals do not reach ``train``) is
             saved at its last rollout boundary with status ``"stopped"`` (checkpoint and
             ``model.zip`` loadable) and ``train`` returns; it is resumable like an interrupted run.
+        command: the command line recorded in ``run.json`` for this start (default: this
+            process's ``sys.argv``; callers that run ``train`` inside another program — a sweep
+            trial, a Ray worker — pass the command that reruns the run).
     Returns:
         the run folder.
     Raises:
@@ -228,6 +233,7 @@ def train(
     run_dir = Path(run_dir)
     config_dict = config.to_dict()
     plan = plan_team(config)  # partners and groups checked against the env before the folder is touched
+    argv = list(sys.argv if command is None else command)
     if plan.grouped and (on_rollout is not None or stop is not None):
         raise ValueError(
             "on_rollout and stop are not supported yet for runs with several groups "
@@ -237,7 +243,7 @@ def train(
         folder = RunFolder.open(run_dir, config_dict, overwrite=overwrite, resume=resume)
         with folder:
             if plan.grouped:
-                return _train_team(folder, config, plan, progress_bar, print_every_s, model, checkpoint_every)
+                return _train_team(folder, config, plan, progress_bar, print_every_s, model, checkpoint_every, argv)
             return _train_in(
                 folder,
                 config,
@@ -248,11 +254,19 @@ def train(
                 plan,
                 on_rollout=on_rollout,
                 stop=stop,
+                command=argv,
             )
 
 
 def _train_team(
-    folder: RunFolder, config: RunConfig, plan: TeamPlan, progress_bar, print_every_s, model, checkpoint_every
+    folder: RunFolder,
+    config: RunConfig,
+    plan: TeamPlan,
+    progress_bar,
+    print_every_s,
+    model,
+    checkpoint_every,
+    command: list[str],
 ) -> Path:
     """The grouped branch of :func:`train`: one model per group (:func:`~forl_ma.runs.teams.train_team_in`)."""
     run_dir = folder.path
@@ -262,7 +276,7 @@ def _train_team(
     every = int(checkpoint_every or folder.record.get("checkpoint_every") or CHECKPOINT_EVERY)
     if folder.mode == "new":
         write_json_atomic(run_dir / "config.json", config.to_dict())
-    folder.start(command=sys.argv, checkpoint_every=every, from_step=0)
+    folder.start(command=command, checkpoint_every=every, from_step=0)
     t0 = time.time()
     with _finished_on_error(folder):
         state = train_team_in(
@@ -310,6 +324,7 @@ def _train_in(
     plan: TeamPlan | None = None,
     on_rollout: RolloutHook | None = None,
     stop: threading.Event | None = None,
+    command: list[str] | None = None,
 ) -> Path:
     run_dir = folder.path
     th.set_num_threads(config.algo.torch_threads)
@@ -325,7 +340,11 @@ def _train_in(
         model = model.single()
     checkpoint = folder.latest() if folder.mode == "resume" else None
     state = "running"
-    folder.start(command=sys.argv, checkpoint_every=every, from_step=0 if checkpoint is None else int(checkpoint.name))
+    folder.start(
+        command=sys.argv if command is None else command,
+        checkpoint_every=every,
+        from_step=0 if checkpoint is None else int(checkpoint.name),
+    )
     t0 = time.time()
     vec_env = None
     try:

@@ -41,6 +41,7 @@ __all__ = [
     "read_result",
     "read_trial",
     "run_trial",
+    "trial_command",
     "trial_cpus",
     "trial_dir",
 ]
@@ -132,6 +133,7 @@ def run_trial(
             checkpoint_every=trial["checkpoint_every"],
             on_rollout=on_rollout,
             stop=stop,
+            command=trial_command(directory),  # not the sweep's or a Ray worker's argv
         )
         if status(run) != "finished":
             return None
@@ -155,6 +157,12 @@ def run_trial(
     }
     write_json_atomic(directory / RESULT_FILE, result)
     return result
+
+
+def trial_command(directory: str | Path) -> list[str]:
+    """The command that runs (or continues) the trial in ``directory`` on its own, whichever
+    engine started it: what its run's ``run.json`` records."""
+    return [sys.executable, "-m", "forl_ma.sweeps.trial", str(Path(directory).resolve())]
 
 
 def main(argv: list[str] | None = None) -> int:
