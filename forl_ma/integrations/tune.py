@@ -174,14 +174,18 @@ class _ProgressLines:
 
 
 def connect(address: str, num_cpus: int | None = None) -> None:
-    """``ray.init`` for ``local`` (a Ray started here with ``num_cpus``, default all cores),
-    ``auto`` (the running cluster) or a cluster address; trial processes get one BLAS thread."""
+    """``ray.init`` for ``local`` (a Ray started here with ``num_cpus``, default all cores, its
+    workers at normal priority unless ``RAY_worker_niceness`` says otherwise), ``auto`` (the
+    running cluster) or a cluster address; trial processes get one BLAS thread."""
     import ray  # optional heavy dependency
 
     if ray.is_initialized():
         return
     env = {"env_vars": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}}
     if address == "local":
+        # Ray starts its worker processes at nice 15: beside any other work on the machine the
+        # trials (which are the work here) would get a small share of the CPUs
+        os.environ.setdefault("RAY_worker_niceness", "0")
         ray.init(num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, runtime_env=env)
     else:
         ray.init(address=address, runtime_env=env)
@@ -221,6 +225,9 @@ def run_tune(
     from ray import tune  # optional heavy dependency
 
     connect(address, num_cpus)
+    # num_to_keep=1 (only the run's latest checkpoint is worth keeping) makes Tune snapshot its
+    # experiment state at every trial checkpoint, which it then warns about on every one
+    os.environ.setdefault("TUNE_WARN_EXCESSIVE_EXPERIMENT_CHECKPOINT_SYNC_THRESHOLD_S", "0")
     space = [{"dir": str(trial_dir(sweep_dir, t.id)), "cpus": trial_cpus(t.config)} for t in todo]
     trainable = tune.with_resources(
         trainable_class(), lambda config: tune.PlacementGroupFactory([{"CPU": config["trial"]["cpus"]}])
