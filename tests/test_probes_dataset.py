@@ -129,3 +129,19 @@ def test_record_forl_agent_announcements_feedback_and_if():
     assert internal_forecast(bad.forecasts, bad.actions, bad.episode, 2) == pytest.approx(1.0)
     assert internal_forecast(bad.forecasts, bad.actions, bad.episode, 3) == pytest.approx(0.0)
     assert CYCLE == [0, 1, 2, 3]
+
+
+def test_record_continuous_forl_agent_executed_action_is_the_first_element():
+    """A FoRL agent with Box actions (highway continuous): each record's action is A_t, the
+    first of its L announced elements (the recording reshaped (L·d,) twice and failed)."""
+    from forl_ma.forl import FoRLWrapper
+    from forl_ma.testing.toy_envs import ToyEnv
+
+    L = 3
+    env = FoRLWrapper(ToyEnv(length=5, agents=("c",)), horizon=L, kappa=0.1)
+    rng = np.random.default_rng(0)
+    policy = CallablePolicy(lambda o: rng.uniform(-1, 1, (len(o), L * 2)), batched=True, continuous=True)
+    data = record_split(env, {"c": policy}, 20, progress=False)["c"]
+    assert data.forecasts.shape == (20, L, 2) and data.actions.shape == (20, 2)
+    assert np.array_equal(data.actions, data.forecasts[:, 0])
+    assert not np.array_equal(data.forecasts[:, 0], data.forecasts[:, 1])  # the slots are not mixed up

@@ -116,7 +116,7 @@ def record_split(
                         forecast = layout.elements(act.reshape(-1))
                     dtype = np.int64 if spec.discrete else np.float32
                     forecast = layout.elements(np.asarray(forecast, dtype=dtype).reshape(-1))  # (L,) or (L, d)
-                    executed = np.asarray(layout.executed(forecast)).copy()
+                    executed = np.asarray(forecast[0]).copy()  # A_t: the first element
                 else:
                     env_obs, policy_obs = _flat(step.obs[a]), None
                     executed = np.int64(act) if spec.discrete else act.astype(np.float32).reshape(spec.dim)
