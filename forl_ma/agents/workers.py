@@ -18,8 +18,10 @@ and its exit signal or code, never as a raw pipe error.
 from __future__ import annotations
 
 import ast
+import io
 import multiprocessing as mp
 import os
+import pickle
 import signal
 import sys
 import traceback
@@ -27,6 +29,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from types import FrameType
 from typing import Any
+
+import numpy as np
 
 from forl_ma.agents.env_runner import EnvFactory, EnvRunner
 
@@ -72,28 +76,59 @@ def _exit_description(exitcode: int | None) -> str:
     return f"exited with code {exitcode}"
 
 
+def _rebuild_array(data: bytes, dtype: str, shape: tuple) -> np.ndarray:
+    """A writable array of its own from :class:`_ReplyPickler`'s bytes."""
+    return np.frombuffer(data, dtype=dtype).reshape(shape).copy()
+
+
+class _ReplyPickler(pickle.Pickler):
+    """Pickles a worker's reply with plain numeric numpy arrays as (bytes, dtype, shape).
+
+    NumPy's own reduction costs ~10 µs per small array; a traffic env's step reply holds several
+    per light (observations, lane counts, masks), so this made up most of the serialisation time
+    (grid4x4: ~0.9 ms of a 7 ms step). The parent unpickles it with plain :func:`pickle.loads`.
+    Other objects (and arrays of other dtypes or subclasses) pickle as usual.
+    """
+
+    def reducer_override(self, obj):
+        if type(obj) is np.ndarray and obj.dtype.kind in "biufc" and not obj.dtype.metadata:
+            return _rebuild_array, (obj.tobytes(), obj.dtype.str, obj.shape)
+        return NotImplemented
+
+
+def _dumps(obj: Any) -> bytes:
+    buf = io.BytesIO()
+    _ReplyPickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(obj)
+    return buf.getvalue()
+
+
+def _reply(remote, status: str, payload: Any) -> None:
+    """Send ``(status, payload)`` to the parent (read by :meth:`_RemoteHandle.recv`)."""
+    remote.send_bytes(_dumps((status, payload)))
+
+
 def _worker(remote, parent_remote, env_fn: EnvFactory, runner_kwargs: dict) -> None:
     parent_remote.close()
     runner = None
     try:
         runner = EnvRunner(env_fn, **runner_kwargs)
-        remote.send(("ok", None))
+        _reply(remote, "ok", None)
         while True:
             cmd, data = remote.recv()
             if cmd == "close":
                 runner.close()
                 runner = None
-                remote.send(("ok", None))
+                _reply(remote, "ok", None)
                 break
             try:
-                remote.send(("ok", getattr(runner, cmd)(*data)))
+                _reply(remote, "ok", getattr(runner, cmd)(*data))
             except Exception as exc:  # noqa: BLE001 - report, keep serving (the pool decides what happens next)
-                remote.send(("error", (type(exc).__name__, str(exc), traceback.format_exc())))
+                _reply(remote, "error", (type(exc).__name__, str(exc), traceback.format_exc()))
     except (EOFError, KeyboardInterrupt, BrokenPipeError):
         pass
     except Exception as exc:  # noqa: BLE001 - construction failed: report it
         try:
-            remote.send(("error", (type(exc).__name__, str(exc), traceback.format_exc())))
+            _reply(remote, "error", (type(exc).__name__, str(exc), traceback.format_exc()))
         except Exception:  # noqa: BLE001, S110 - the parent is gone; nothing to report to
             pass
     finally:
@@ -155,7 +190,7 @@ class _RemoteHandle:
 
     def recv(self) -> Any:
         try:
-            status, payload = self.remote.recv()
+            status, payload = pickle.loads(self.remote.recv_bytes())
         except (EOFError, ConnectionResetError, BrokenPipeError, OSError):
             raise self._death() from None
         if status == "error":
@@ -182,7 +217,7 @@ class _RemoteHandle:
             if self.process.is_alive():
                 self.remote.send(("close", ()))
                 if self.remote.poll(10):
-                    self.remote.recv()
+                    self.remote.recv_bytes()
         except (EOFError, BrokenPipeError, ConnectionResetError, OSError):
             pass
         self.process.join(timeout=10)

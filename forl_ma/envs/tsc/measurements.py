@@ -91,6 +91,16 @@ class LaneSampler:
         self._sig_idx = [_as_slice([self._index[ln] for ln in s.incoming_lanes]) for s in self.signals]
         self._lengths = [np.array([s.lane_lengths[ln] for ln in s.incoming_lanes]) for s in self.signals]
         self._lane_no = [np.arange(len(s.incoming_lanes)) for s in self.signals]
+        # batched reads at decisions: every unique incoming lane once, each signal a slice of them
+        self._lane_len_all = np.array([self._lane_length(ln) for ln in self.lanes])
+        self._lane_range = np.arange(len(self.lanes))
+        self._batched = [isinstance(ix, slice) for ix in self._sig_idx]
+        out_lanes: list[str] = []
+        for s in self.signals:
+            out_lanes.extend(s.outgoing_lanes)
+        self.out_lanes = list(dict.fromkeys(out_lanes))
+        out_index = {ln: i for i, ln in enumerate(self.out_lanes)}
+        self._out_idx = [_as_slice([out_index[ln] for ln in s.outgoing_lanes]) for s in self.signals]
         n = len(self.lanes)
         # plain lists: per-second work on tiny arrays is faster in Python than in numpy
         self._halt_now = [0.0] * n
@@ -99,6 +109,12 @@ class LaneSampler:
         self._seconds = 0
         self.counters = NetworkCounters()
         self.conn = None
+
+    def _lane_length(self, lane: str) -> float:
+        for s in self.signals:
+            if lane in s.lane_lengths:
+                return float(s.lane_lengths[lane])
+        raise KeyError(lane)  # pragma: no cover - every lane comes from a signal
 
     def bind(self, conn, fast=None) -> None:
         """Prepare the reads on a freshly started simulation and zero all accumulators.
@@ -166,7 +182,12 @@ class LaneSampler:
         return sum(map(fast.vehicle_co2, ids))
 
     def measure(self) -> dict[str, SignalMeasurement]:
-        """Per-signal measurement at a decision instant; resets the interval accumulators."""
+        """Per-signal measurement at a decision instant; resets the interval accumulators.
+
+        Every incoming lane's vehicles are read once for all signals (one getter call per lane
+        and two per vehicle), and a signal whose lanes are a contiguous run of :attr:`lanes` gets
+        views of the shared arrays; a signal sharing a lane with an earlier one reads its own.
+        """
         fast = self.fast
         now = fast.time()
         c, get_stat = self.counters, fast.stat
@@ -174,27 +195,42 @@ class LaneSampler:
         c.arrived = c.departed - int(get_stat("", "stats.vehicles.running"))
         c.teleports = int(get_stat("", "stats.teleports.total"))
         get_ids, get_pos, get_acc = fast.lane_vehicle_ids, fast.vehicle_lane_position, fast.vehicle_acceleration
-        get_num = fast.lane_vehicle_number
         halt_now, wait, co2 = np.array(self._halt_now, dtype=float), np.array(self._wait), np.array(self._co2)
+        per_lane = list(map(get_ids, self.lanes))
+        counts = list(map(len, per_lane))
+        ids = [v for lane_ids in per_lane for v in lane_ids]
+        if ids:
+            lane_of = np.repeat(self._lane_range, counts)
+            distance = self._lane_len_all[lane_of] - np.array(list(map(get_pos, ids)))
+            accel = np.array(list(map(get_acc, ids)))
+        else:
+            lane_of, distance, accel = _EMPTY_INT, _EMPTY, _EMPTY
+        vehicles = np.array(counts, dtype=float)
+        first = np.zeros(len(counts) + 1, dtype=np.intp)
+        np.cumsum(counts, out=first[1:])
+        first_l = first.tolist()
+        outgoing = np.array(list(map(fast.lane_vehicle_number, self.out_lanes)), dtype=float)
         out: dict[str, SignalMeasurement] = {}
-        for s, ix, lengths, lane_no in zip(self.signals, self._sig_idx, self._lengths, self._lane_no):
-            per_lane = list(map(get_ids, s.incoming_lanes))
-            counts = list(map(len, per_lane))
-            ids = [v for lane_ids in per_lane for v in lane_ids]
-            if ids:
-                lane_idx = np.repeat(lane_no, counts)
-                distance = lengths[lane_idx] - np.array(list(map(get_pos, ids)))
-                accel = np.array(list(map(get_acc, ids)))
+        for k, s in enumerate(self.signals):
+            ix = self._sig_idx[k]
+            if self._batched[k]:
+                a, b = first_l[ix.start], first_l[ix.stop]
+                if a < b:
+                    lane_idx = lane_of[a:b] - ix.start
+                    v_dist, v_acc = distance[a:b], accel[a:b]
+                else:
+                    lane_idx, v_dist, v_acc = _EMPTY_INT, _EMPTY, _EMPTY
+                v_count = vehicles[ix]
             else:
-                lane_idx, distance, accel = _EMPTY_INT, _EMPTY, _EMPTY
+                lane_idx, v_dist, v_acc, v_count = self._read_vehicles(s, k)
             out[s.id] = SignalMeasurement(
                 now=now,
                 vehicle_lane=lane_idx,
-                vehicle_distance=distance,
-                vehicle_accel=accel,
+                vehicle_distance=v_dist,
+                vehicle_accel=v_acc,
                 halting=halt_now[ix],
-                vehicles=np.array(counts, dtype=float),
-                outgoing_vehicles=np.array(list(map(get_num, s.outgoing_lanes)), dtype=float),
+                vehicles=v_count,
+                outgoing_vehicles=outgoing[self._out_idx[k]],
                 waiting_veh_s=wait[ix],
                 co2_mg=co2[ix],
                 seconds=self._seconds,
@@ -203,3 +239,18 @@ class LaneSampler:
         self._wait, self._co2 = [0.0] * n, [0.0] * n
         self._seconds = 0
         return out
+
+    def _read_vehicles(self, s, k: int):
+        """(lane index, distance to the stop line [m], acceleration [m/s²], vehicles per lane)
+        of signal ``s``'s incoming lanes, read for it alone."""
+        fast = self.fast
+        per_lane = list(map(fast.lane_vehicle_ids, s.incoming_lanes))
+        counts = list(map(len, per_lane))
+        ids = [v for lane_ids in per_lane for v in lane_ids]
+        if ids:
+            lane_idx = np.repeat(self._lane_no[k], counts)
+            distance = self._lengths[k][lane_idx] - np.array(list(map(fast.vehicle_lane_position, ids)))
+            accel = np.array(list(map(fast.vehicle_acceleration, ids)))
+        else:
+            lane_idx, distance, accel = _EMPTY_INT, _EMPTY, _EMPTY
+        return lane_idx, distance, accel, np.array(counts, dtype=float)

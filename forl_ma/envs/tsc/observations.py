@@ -2,12 +2,15 @@
 
 Any object with the two methods of :class:`ObservationFunction` can replace the default; name
 it in the env's ``observation=`` (a registered name, an import path ``"pkg.mod:name"`` or the
-object itself, see :mod:`forl_ma.envs.tsc.components`).
+object itself, see :mod:`forl_ma.envs.tsc.components`). An object may also offer
+``observe_all(signals, measurements) -> list[np.ndarray]`` (all lights at once, the same values
+as one call per light); the env then uses it on networks with several lights.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -56,6 +59,7 @@ class DefaultObservation:
         self.time_norm_s = float(time_norm_s)
         self.n_cells = int(math.ceil(self.obs_distance_m / self.cell_length_m))
         self._cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._batch_cache: dict[tuple[str, ...], _BatchLayout] = {}
         self._inv_cell = 1.0 / self.cell_length_m
 
     def size(self, signal: TrafficSignal) -> int:
@@ -79,6 +83,43 @@ class DefaultObservation:
             cached = self._cache[signal.id] = (lane_app, inv_cap)
         return cached
 
+    def _batch_layout(self, signals: Sequence[TrafficSignal]) -> _BatchLayout:
+        key = tuple(s.id for s in signals)
+        layout = self._batch_cache.get(key)
+        if layout is None:
+            layout = self._batch_cache[key] = _BatchLayout(self, signals)
+        return layout
+
+    def observe_all(
+        self, signals: Sequence[TrafficSignal], measurements: Sequence[SignalMeasurement]
+    ) -> list[np.ndarray]:
+        """The observations of all ``signals`` at once: equal, bit for bit, to
+        ``[self(s, m) for s, m in zip(signals, measurements)]`` (views of one buffer)."""
+        L = self._batch_layout(signals)
+        buf = np.zeros(L.total, dtype=np.float32)
+        norm = self.time_norm_s
+        greens, trans, times = [], [], []
+        for s, m in zip(signals, measurements):
+            greens.append(s.green)
+            trans.append(1.0 if s.in_transition else 0.0)
+            t = s.time_in_green(m.now) / norm
+            times.append(t if t < 1.0 else 1.0)
+        buf[L.starts + np.array(greens, dtype=np.intp)] = 1.0
+        buf[L.trans_pos] = trans
+        buf[L.trans_pos + 1] = times
+        vehicles = np.concatenate([m.vehicles for m in measurements])
+        volume = np.bincount(L.lane_app, weights=vehicles, minlength=L.inv_cap.size) * L.inv_cap
+        np.minimum(volume, 1.0, out=volume)
+        buf[L.volume_pos] = volume
+        dists = [m.vehicle_distance for m in measurements]
+        if any(d.size for d in dists):
+            d = np.concatenate(dists)
+            lane = np.concatenate([m.vehicle_lane + off for m, off in zip(measurements, L.lane_offsets)])
+            cell = (d // self.cell_length_m).astype(np.intp)
+            near = cell < self.n_cells
+            buf[L.cell_base[lane[near]] + cell[near]] = 1.0
+        return [buf[a:b] for a, b in L.bounds]
+
     def __call__(self, signal: TrafficSignal, m: SignalMeasurement) -> np.ndarray:
         lane_app, inv_cap = self._layout(signal)
         n_app = inv_cap.size
@@ -100,3 +141,38 @@ class DefaultObservation:
             flat = m.vehicle_lane * self.n_cells + cell
             obs[k + flat[cell < self.n_cells]] = 1.0
         return obs
+
+
+class _BatchLayout:
+    """Where each light's entries sit in the concatenated observations of several lights
+    (:meth:`DefaultObservation.observe_all`); built once per set of lights."""
+
+    def __init__(self, fn: DefaultObservation, signals: Sequence[TrafficSignal]) -> None:
+        starts, trans, vol_pos, cell_base, lane_app, inv_caps, lane_offsets, bounds = [], [], [], [], [], [], [], []
+        pos = n_lanes = n_app = 0
+        for s in signals:
+            app, inv_cap = fn._layout(s)
+            g = s.n_green
+            starts.append(pos)
+            trans.append(pos + g)
+            k = pos + g + 2
+            vol_pos.extend(range(k, k + inv_cap.size))
+            k += inv_cap.size
+            cell_base.extend(k + i * fn.n_cells for i in range(app.size))
+            lane_app.extend((app + n_app).tolist())
+            inv_caps.append(inv_cap)
+            lane_offsets.append(n_lanes)
+            size = fn.size(s)
+            bounds.append((pos, pos + size))
+            pos += size
+            n_lanes += app.size
+            n_app += inv_cap.size
+        self.total = pos
+        self.starts = np.array(starts, dtype=np.intp)
+        self.trans_pos = np.array(trans, dtype=np.intp)
+        self.volume_pos = np.array(vol_pos, dtype=np.intp)
+        self.cell_base = np.array(cell_base, dtype=np.intp)
+        self.lane_app = np.array(lane_app, dtype=np.intp)
+        self.inv_cap = np.concatenate(inv_caps) if inv_caps else np.zeros(0)
+        self.lane_offsets = lane_offsets
+        self.bounds = bounds

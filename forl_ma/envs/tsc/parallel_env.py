@@ -142,6 +142,8 @@ class TSCParallelEnv(ParallelEnv):
         self._backlog = InsertionBacklog()  # vehicles due but not yet inserted (forl_ma.envs.tsc.insertion)
         self._renderer: TopDownRenderer | None = None
         self.sim: Simulation | None = None
+        #: the lights whose shown state can change before the next decision (ticked each second)
+        self._ticking: list[TrafficSignal] = []
         self._step_listeners: list[StepListener] = []
         self._reset_listeners: list[StepListener] = []
         self._end_time = 0.0
@@ -255,7 +257,8 @@ class TSCParallelEnv(ParallelEnv):
             self.agents = []
             raise
         meas = self._measure()
-        return self._observe(meas), {a: self._info(a, meas[a], None) for a in self.agents}
+        metrics = self._running_metrics()
+        return self._observe(meas), {a: self._info(a, meas[a], None, metrics) for a in self.agents}
 
     def _bind(self, now: float) -> None:
         """Attach the lights, the lane sampler and the trip recorder to the new simulation."""
@@ -264,6 +267,7 @@ class TSCParallelEnv(ParallelEnv):
             prog = self.sumo_programs.get(tid)
             pid = ACTUATED_PROGRAM_ID if prog == "actuated" else sig.program_id
             sig.bind(conn, now, external=prog, program_id=pid)
+        self._ticking = [s for s in self.signals.values() if s.changes_state]
         self._sampler.bind(conn, self.sim.fast)
         self._backlog.reset()
         if self._trips is not None:
@@ -287,7 +291,8 @@ class TSCParallelEnv(ParallelEnv):
         agents = list(self.agents)
         obs = self._observe(meas)
         rewards, terms = self._reward(meas)
-        infos = {a: self._info(a, meas[a], terms[a]) for a in agents}
+        metrics = self._running_metrics()
+        infos = {a: self._info(a, meas[a], terms[a], metrics) for a in agents}
         done = self.sim.time >= self._end_time
         if done:
             self._finish_episode(infos)
@@ -299,6 +304,7 @@ class TSCParallelEnv(ParallelEnv):
         now = self.sim.time
         for agent, a in decisions.items():
             self.signals[agent].apply_action(a, now)
+        self._ticking = [s for s in self.signals.values() if s.changes_state]
 
     def _simulate(self) -> dict[str, SignalMeasurement]:
         """Run up to ``delta_t`` simulated seconds; the lights' measurements at its end."""
@@ -321,7 +327,7 @@ class TSCParallelEnv(ParallelEnv):
             raise
 
     def _advance_one_second(self) -> None:
-        for sig in self.signals.values():
+        for sig in self._ticking:  # (the others show the same state all interval: nothing to set)
             sig.tick()
         self.sim.step()
         self._sampler.sample()
@@ -339,7 +345,11 @@ class TSCParallelEnv(ParallelEnv):
 
     def _observe(self, meas: Mapping[str, SignalMeasurement]) -> dict[str, np.ndarray]:
         fn = self.observation_fn
-        return {a: fn(self.signals[a], meas[a]) for a in self.agents}
+        agents = self.agents
+        batch = getattr(fn, "observe_all", None)
+        if batch is not None and len(agents) > 1:  # all lights at once (same values)
+            return dict(zip(agents, batch([self.signals[a] for a in agents], [meas[a] for a in agents])))
+        return {a: fn(self.signals[a], meas[a]) for a in agents}
 
     def _reward(self, meas: Mapping[str, SignalMeasurement]) -> tuple[dict[str, float], dict[str, dict]]:
         rewards, terms = {}, {}
@@ -350,7 +360,11 @@ class TSCParallelEnv(ParallelEnv):
             rewards[a] = float(fn(t, m))
         return rewards, terms
 
-    def _info(self, agent: str, m: SignalMeasurement, terms: dict | None) -> dict:
+    def _running_metrics(self) -> dict[str, float]:
+        """``info["metrics"]`` of this decision (each agent's info gets its own copy)."""
+        return {**running_metrics(self._sampler.counters), **self._backlog.running()}
+
+    def _info(self, agent: str, m: SignalMeasurement, terms: dict | None, metrics: dict[str, float]) -> dict:
         sig = self.signals[agent]
         info = {
             "sim_time": float(m.now),
@@ -361,7 +375,7 @@ class TSCParallelEnv(ParallelEnv):
             "incoming_halting": m.halting,
             "incoming_vehicles": m.vehicles,
             "outgoing_vehicles": m.outgoing_vehicles,
-            "metrics": {**running_metrics(self._sampler.counters), **self._backlog.running()},
+            "metrics": dict(metrics),
         }
         if self._masking:
             info["action_mask"] = sig.action_mask(m.now)

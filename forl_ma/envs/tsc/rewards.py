@@ -40,7 +40,10 @@ def weighted_reward(
     terms: Mapping[str, float], weights: Mapping[str, float] = DEFAULT_WEIGHTS, scale: float = 1.0
 ) -> float:
     """``scale · Σ_k weights[k] · terms[k]`` (terms missing from ``weights`` count 0)."""
-    return float(scale * sum(w * terms.get(k, 0.0) for k, w in weights.items()))
+    total = 0  # (summed in the weights' order, as sum() over them would)
+    for k, w in weights.items():
+        total += w * terms.get(k, 0.0)
+    return float(scale * total)
 
 
 @runtime_checkable

@@ -169,14 +169,21 @@ def transition_states(current: str, target: str, yellow: float, all_red: float) 
         ``[(yellow_state, yellow), (all_red_state, all_red)]`` without zero-length entries;
         ``[]`` when ``current == target``.
     """
+    return list(_transition(current, target, yellow, all_red))
+
+
+@functools.lru_cache(maxsize=4096)
+def _transition(current: str, target: str, yellow: float, all_red: float) -> tuple[tuple[str, float], ...]:
+    """:func:`transition_states` as a tuple, cached: a light switches between the same few
+    greens all episode, and building the state strings costs more than a SUMO step's share."""
     if current == target:
-        return []
+        return ()
     seq = []
     if yellow > 0:
         seq.append((yellow_state(current, target), yellow))
     if all_red > 0:
         seq.append((all_red_state(current, target), all_red))
-    return seq
+    return tuple(seq)
 
 
 # A segment is (start [s], end [s], state string); segments are contiguous and sorted.

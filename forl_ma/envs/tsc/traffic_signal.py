@@ -281,6 +281,12 @@ class TrafficSignal:
         self.check_action(a, now)
         return self.apply_action(a, now)
 
+    @property
+    def changes_state(self) -> bool:
+        """Whether :meth:`tick` can set a new state before the next decision: a transition is
+        running, or the green it leads to is not shown yet (never under SUMO's control)."""
+        return self.external is None and bool(self.clock.pending or self._shown != self.green_phases[self.clock.green])
+
     def tick(self) -> None:
         """Set the state for the coming simulated second (call before each SUMO step)."""
         if self.external is not None:
