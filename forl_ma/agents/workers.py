@@ -78,7 +78,8 @@ def _exit_description(exitcode: int | None) -> str:
 
 def _rebuild_array(data: bytes, dtype: str, shape: tuple) -> np.ndarray:
     """A writable array of its own from :class:`_ReplyPickler`'s bytes."""
-    return np.frombuffer(data, dtype=dtype).reshape(shape).copy()
+    a = np.frombuffer(bytearray(data), dtype=dtype)
+    return a if len(shape) == 1 else a.reshape(shape)
 
 
 class _ReplyPickler(pickle.Pickler):

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from forl_ma.envs.tsc.demand import DemandSpec
-from forl_ma.envs.tsc.measurements import CO2_MODES
+from forl_ma.envs.tsc.measurements import CO2_MODES, WAITING_MODES
 from forl_ma.envs.tsc.perturbation import check_perturbation
 from forl_ma.envs.tsc.rewards import DEFAULT_WEIGHTS
 from forl_ma.envs.tsc.simulation import BACKENDS
@@ -97,6 +97,11 @@ class TrafficConfig:
             actions (baselines); their actions are validated but not applied.
         co2: ``"all"`` (network CO2 every second: the episode's ``total_co2_kg``),
             ``"incoming"`` (only the controlled incoming lanes) or ``"none"``.
+        waiting: where the waiting vehicle-seconds (the ``waiting`` reward term,
+            ``SignalMeasurement.waiting_veh_s``) come from: ``"exact"`` (default: halting
+            vehicles read on every incoming lane every second) or ``"meandata"`` (opt-in, faster:
+            SUMO's laneData totals read once per decision; 0-0.2 % lower, see
+            :mod:`.measurements`).
         vehicle_records: record every vehicle's trip (SUMO's tripinfo device), the source of
             the episode metrics; False uses the lane counters instead.
         emissions_device: also run SUMO's emissions device (per-vehicle CO2; about 2x slower);
@@ -133,6 +138,7 @@ class TrafficConfig:
     render_mode: str | None = None
     sumo_programs: Mapping[str, str] = field(default_factory=lambda: _frozen_mapping(None))
     co2: str = "all"
+    waiting: str = "exact"
     vehicle_records: bool = True
     emissions_device: bool = False
     time_to_teleport: float = 300
@@ -156,6 +162,8 @@ class TrafficConfig:
             raise ValueError(f"backend must be 'libsumo' or 'traci', got {self.backend!r}")
         if self.co2 not in CO2_MODES:
             raise ValueError(f"co2 must be one of {CO2_MODES}, got {self.co2!r}")
+        if self.waiting not in WAITING_MODES:
+            raise ValueError(f"waiting must be one of {WAITING_MODES}, got {self.waiting!r}")
         _whole("episode_seconds", self.episode_seconds, minimum=1, what="a positive integer")
         _whole("warmup_seconds", self.warmup_seconds, minimum=0, what="a non-negative integer")
         _whole("begin_seconds", self.begin_seconds, minimum=0, what="a non-negative integer")

@@ -4,6 +4,13 @@ Per simulated second (the hot path) lane-level values are read, with the raw lib
 functions (:class:`~forl_ma.envs.tsc.simulation.FastAPI`): for every incoming lane of every
 signal the number of halting vehicles (speed < 0.1 m/s) and the lane's CO2 emission [mg/s]
 (lane subscriptions were measured slower: libsumo builds a result dict per lane per step).
+With ``waiting="meandata"`` (opt-in) the halting vehicles are not read every second: SUMO's own
+``laneData`` output of the incoming lanes sums the waiting vehicle-seconds in C++ and its running
+totals are read once per decision (one call for all lanes). SUMO counts a little differently:
+a vehicle inserted at a standstill is not counted in its insertion second, and a vehicle
+changing lanes while slower than 0.1 m/s is split between the lanes; measured over 900 s, the
+totals are 0.0-0.2 % lower (2x2grid equal, single-intersection 13340 vs 13338 veh·s, grid4x4
+12232 vs 12212, cologne8 14776 vs 14765), so it is not the default.
 With ``co2="all"`` the network's CO2 is, each second, either the incoming lanes' total plus
 every other edge's (one ``edge.getCO2Emission`` per edge, per lane where an edge is partly
 incoming; junction-internal ones included), or, while the network holds fewer than half as
@@ -31,6 +38,12 @@ from forl_ma.envs.tsc.simulation import FastAPI
 #: network total is known; ``"incoming"``: only the controlled incoming lanes (reward term);
 #: ``"none"``: no CO2 read (the ``co2`` reward term is then 0).
 CO2_MODES = ("all", "incoming", "none")
+#: ``"exact"``: halting vehicles read on every incoming lane every second; ``"meandata"``: the
+#: waiting vehicle-seconds of SUMO's ``laneData`` (``waitingTime``) of the incoming lanes, read
+#: once per decision for all lanes (no per-second read; see :class:`LaneSampler`).
+WAITING_MODES = ("exact", "meandata")
+#: the id of the env's ``laneData`` element (``waiting="meandata"``)
+WAITING_MEANDATA_ID = "forl_ma_waiting"
 _EMPTY = np.zeros(0)
 _EMPTY_INT = np.zeros(0, dtype=np.intp)
 
@@ -78,10 +91,13 @@ def _as_slice(idx: list[int]):
 class LaneSampler:
     """Subscribes to the lanes of ``signals`` and accumulates per-second lane data."""
 
-    def __init__(self, signals, co2: str = "all") -> None:
+    def __init__(self, signals, co2: str = "all", waiting: str = "exact") -> None:
         if co2 not in CO2_MODES:
             raise ValueError(f"co2 must be one of {CO2_MODES}, got {co2!r}")
+        if waiting not in WAITING_MODES:
+            raise ValueError(f"waiting must be one of {WAITING_MODES}, got {waiting!r}")
         self.co2 = co2
+        self.waiting = waiting
         self.signals = list(signals)
         lanes: list[str] = []
         for s in self.signals:
@@ -146,16 +162,22 @@ class LaneSampler:
         self._halt_now, self._wait, self._co2 = [0.0] * n, [0.0] * n, [0.0] * n
         self._seconds = 0
         self.counters = NetworkCounters()
+        if self.waiting == "meandata":
+            order = list(conn.meandata.getIDs(WAITING_MEANDATA_ID))
+            where = {ln: i for i, ln in enumerate(order)}
+            self._meandata_index = [where[ln] for ln in self.lanes]
+            self._meandata_last = [0.0] * n  # SUMO's running totals at the last decision
 
     def sample(self) -> None:
         """Accumulate this second's lane data (call once after every simulated second)."""
         fast = self.fast
         lanes = self.lanes
-        halt = list(map(fast.lane_halting, lanes))
-        self._halt_now = halt
-        self._wait = list(map(float.__add__, self._wait, halt))
         c = self.counters
-        c.waiting_veh_s += sum(halt)
+        if self.waiting == "exact":
+            halt = list(map(fast.lane_halting, lanes))
+            self._halt_now = halt
+            self._wait = list(map(float.__add__, self._wait, halt))
+            c.waiting_veh_s += sum(halt)
         if self.co2 != "none":
             e = list(map(fast.lane_co2, lanes))
             self._co2 = list(map(float.__add__, self._co2, e))
@@ -195,6 +217,8 @@ class LaneSampler:
         c.arrived = c.departed - int(get_stat("", "stats.vehicles.running"))
         c.teleports = int(get_stat("", "stats.teleports.total"))
         get_ids, get_pos, get_acc = fast.lane_vehicle_ids, fast.vehicle_lane_position, fast.vehicle_acceleration
+        if self.waiting == "meandata":
+            self._read_meandata_waiting()
         halt_now, wait, co2 = np.array(self._halt_now, dtype=float), np.array(self._wait), np.array(self._co2)
         per_lane = list(map(get_ids, self.lanes))
         counts = list(map(len, per_lane))
@@ -239,6 +263,17 @@ class LaneSampler:
         self._wait, self._co2 = [0.0] * n, [0.0] * n
         self._seconds = 0
         return out
+
+    def _read_meandata_waiting(self) -> None:
+        """``waiting="meandata"``: this interval's waiting vehicle-seconds per lane from SUMO's
+        running laneData totals, and the halting vehicles now (read now, once)."""
+        fast = self.fast
+        totals = fast.meandata_values(WAITING_MEANDATA_ID, "waitingTime")
+        now = [totals[i] for i in self._meandata_index]
+        self._wait = list(map(float.__sub__, now, self._meandata_last))
+        self._meandata_last = now
+        self.counters.waiting_veh_s += sum(self._wait)
+        self._halt_now = list(map(fast.lane_halting, self.lanes))
 
     def _read_vehicles(self, s, k: int):
         """(lane index, distance to the stop line [m], acceleration [m/s²], vehicles per lane)

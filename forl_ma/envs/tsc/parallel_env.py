@@ -136,7 +136,7 @@ class TSCParallelEnv(ParallelEnv):
         self._masking = any(s.can_mask for s in self.signals.values())
         self._base_seed = int(cfg.seed)
         self._episode = 0
-        self._sampler = LaneSampler(self.signals.values(), co2=cfg.co2)
+        self._sampler = LaneSampler(self.signals.values(), co2=cfg.co2, waiting=cfg.waiting)
         #: reads the trip records while SUMO runs (not with the emissions device: file instead)
         self._trips = TripRecorder() if cfg.vehicle_records and not cfg.emissions_device else None
         self._backlog = InsertionBacklog()  # vehicles due but not yet inserted (forl_ma.envs.tsc.insertion)

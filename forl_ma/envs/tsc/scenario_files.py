@@ -18,6 +18,7 @@ from collections.abc import Mapping
 
 from forl_ma.envs.tsc.config import TrafficConfig
 from forl_ma.envs.tsc.demand import route_file_xml
+from forl_ma.envs.tsc.measurements import WAITING_MEANDATA_ID
 from forl_ma.envs.tsc.network import NetworkError
 from forl_ma.envs.tsc.traffic_signal import TrafficSignal
 from forl_ma.utils.io import write_text_atomic
@@ -45,6 +46,24 @@ def actuated_programs_xml(signals: Mapping[str, TrafficSignal], lights: list[str
                 attrs["maxDur"] = f"{max(2.0 * ph.duration, 10.0):g}"
             attrs["state"] = ph.state
             ET.SubElement(logic, "phase", attrs)
+    return ET.ElementTree(root)
+
+
+def waiting_meandata_xml(signals: Mapping[str, TrafficSignal], output: str) -> ET.ElementTree:
+    """A SUMO ``<additional>`` with one ``laneData`` over the edges of the lights' incoming lanes
+    (``waiting="meandata"``, :mod:`~forl_ma.envs.tsc.measurements`): a single interval as long
+    as any simulation, whose running totals the env reads; written to ``output`` at the end."""
+    edges = dict.fromkeys(ln.rsplit("_", 1)[0] for s in signals.values() for ln in s.incoming_lanes)
+    root = ET.Element("additional")
+    ET.SubElement(
+        root,
+        "laneData",
+        id=WAITING_MEANDATA_ID,
+        file=output,
+        period=str(10**9),
+        edges=" ".join(edges),
+        excludeEmpty="false",
+    )
     return ET.ElementTree(root)
 
 
@@ -97,7 +116,14 @@ class ScenarioFiles:
         out = list(self.config.additional_files)
         if self._actuated:
             out.append(os.path.join(self.workdir, "actuated.add.xml"))
+        if self.config.waiting == "meandata":
+            out.append(self.waiting_meandata)
         return out
+
+    @property
+    def waiting_meandata(self) -> str:
+        """The ``laneData`` definition of ``waiting="meandata"`` (its output lands beside it)."""
+        return os.path.join(self.workdir, "waiting.add.xml")
 
     @property
     def tripinfo(self) -> str:
@@ -111,9 +137,13 @@ class ScenarioFiles:
             end_s = float(cfg.begin_seconds + cfg.warmup_seconds + cfg.episode_seconds)
             _write_xml(self.route_file, route_file_xml(cfg.net_file, cfg.demand, end_s=end_s)[0])
         if self._actuated:
-            path = self.additional_files[-1]
+            path = os.path.join(self.workdir, "actuated.add.xml")
             if not os.path.isfile(path):
                 _write_xml(path, actuated_programs_xml(self.signals, self._actuated))
+        if cfg.waiting == "meandata" and not os.path.isfile(self.waiting_meandata):
+            _write_xml(
+                self.waiting_meandata, waiting_meandata_xml(self.signals, os.path.join(self.workdir, "waiting.xml"))
+            )
 
     def cleanup(self) -> None:
         """Delete the temporary folder and everything in it. Idempotent."""

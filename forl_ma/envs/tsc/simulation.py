@@ -120,6 +120,7 @@ class FastAPI:
                 "simulation_getEndingTeleportIDList",
                 "simulation_getParkingStartingVehiclesIDList",
                 "simulation_getParkingEndingVehiclesIDList",
+                "meandata_getAttributeValues",
             )
         ):
             self.lane_halting = raw.lane_getLastStepHaltingNumber
@@ -143,6 +144,7 @@ class FastAPI:
             self.teleport_ending = raw.simulation_getEndingTeleportIDList
             self.parking_starting = raw.simulation_getParkingStartingVehiclesIDList
             self.parking_ending = raw.simulation_getParkingEndingVehiclesIDList
+            self.meandata_values = raw.meandata_getAttributeValues
         else:
             self.step = conn.simulationStep
             self.lane_halting = conn.lane.getLastStepHaltingNumber
@@ -167,6 +169,7 @@ class FastAPI:
             self.teleport_starting, self.teleport_ending = sim.getStartingTeleportIDList, sim.getEndingTeleportIDList
             self.parking_starting = sim.getParkingStartingVehiclesIDList
             self.parking_ending = sim.getParkingEndingVehiclesIDList
+            self.meandata_values = conn.meandata.getAttributeValues
 
 
 class Simulation:
