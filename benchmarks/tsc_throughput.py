@@ -11,6 +11,8 @@ decisions, 2 s yellow, 5 s min green, no teleports (sumo-rl's dynamics), masked 
 - ``ours``         ``tsc_v0`` with its default measurements (``co2="all"``: network CO2 every
                    second, ``vehicle_records=True``: trip records → the paper's metrics);
 - ``ours_lean``    ``co2="none", vehicle_records=False``;
+- ``ours_fast``    lean and ``waiting="meandata"`` (opt-in: SUMO's laneData sums the waiting
+                   vehicle-seconds, read once per decision; 0-0.2 % lower than the exact count);
 - ``sumo_rl``      ``sumo_rl.SumoEnvironment`` (multi-agent, ``delta_time=3``) on libsumo
                    (``LIBSUMO_AS_TRACI=1``), ``action_space.sample()`` per light.
 
@@ -48,7 +50,7 @@ sys.path.insert(0, ROOT)
 
 from forl_ma.envs.tsc.sumo_command import base_sumo_args  # noqa: E402
 
-KINDS = ("bare_replay", "ours", "ours_lean", "sumo_rl")
+KINDS = ("bare_replay", "ours", "ours_lean", "ours_fast", "sumo_rl")
 NET_NAMES = ("single-intersection", "2x2grid", "grid4x4", "cologne8")
 #: sumo-rl's dynamics, used by every contender
 TIMINGS = dict(delta_t=3, yellow_time=2, min_green=5, time_to_teleport=-1)
@@ -83,10 +85,18 @@ def net_files(name: str) -> tuple[str, str, int]:
 
 
 # ----------------------------------------------------------------------------- contenders
-def make_ours(net: str, rou: str, begin: int, seconds: int, lean: bool):
+#: settings of the three variants of ours
+VARIANTS = {
+    "default": {},
+    "lean": dict(co2="none", vehicle_records=False),
+    "fast": dict(co2="none", vehicle_records=False, waiting="meandata"),
+}
+
+
+def make_ours(net: str, rou: str, begin: int, seconds: int, lean: bool | str):
     from forl_ma.envs import registry
 
-    extra = dict(co2="none", vehicle_records=False) if lean else {}
+    extra = VARIANTS[lean if isinstance(lean, str) else ("lean" if lean else "default")]
     return registry.make_parallel_env(
         "tsc_v0", net_file=net, route_file=rou, episode_seconds=seconds, begin_seconds=begin, **TIMINGS, **extra
     )
@@ -102,7 +112,7 @@ def random_actions(env, infos, rng: random.Random) -> dict:
     return acts
 
 
-def run_ours(net: str, rou: str, begin: int, seconds: int, lean: bool = False, record=None) -> dict:
+def run_ours(net: str, rou: str, begin: int, seconds: int, lean: bool | str = False, record=None) -> dict:
     """One seeded episode; sim-s per wall-s, and the loop's time outside ``simulationStep``."""
     env = make_ours(net, rou, begin, seconds, lean)
     if record is not None:
@@ -209,15 +219,35 @@ def run_vec_env(net: str, rou: str, seconds: int, copies: int) -> dict:
         infos = list(vec.reset_infos)
         rng = random.Random(0)
         steps = seconds // TIMINGS["delta_t"] - 1  # stay inside one episode (no auto-reset timed)
-        t0 = time.perf_counter()
+        pids = [p.pid for p in vec.processes]
+        w_cpu0, c0, t0 = _cpu_seconds(pids), time.process_time(), time.perf_counter()
         for _ in range(steps):  # uniform over each slot's allowed greens, as in run_ours
             acts = np.array([rng.choice(np.flatnonzero(info["action_mask"]).tolist()) for info in infos])
             vec.step_async(acts)
             infos = vec.step_wait()[3]
-        wall = time.perf_counter() - t0
+        wall, parent = time.perf_counter() - t0, time.process_time() - c0
+        workers = [b - a for a, b in zip(w_cpu0, _cpu_seconds(pids))]
     finally:
         vec.close()
-    return {"rate": copies * steps * TIMINGS["delta_t"] / wall}
+    return {
+        "rate": copies * steps * TIMINGS["delta_t"] / wall,
+        "wall_us_per_step": 1e6 * wall / steps,
+        "parent_cpu_us_per_step": 1e6 * parent / steps,
+        "worker_cpu_us_per_step": [1e6 * w / steps for w in workers],
+    }
+
+
+def _cpu_seconds(pids: list[int]) -> list[float]:
+    """User + system CPU seconds of each process (Linux ``/proc``; NaN elsewhere)."""
+    out = []
+    for pid in pids:
+        try:
+            with open(f"/proc/{pid}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+            out.append((int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK"))
+        except (OSError, ValueError, IndexError):
+            out.append(float("nan"))
+    return out
 
 
 def worker_main(argv: list[str]) -> None:
@@ -229,6 +259,8 @@ def worker_main(argv: list[str]) -> None:
         out = run_ours(net, rou, begin, seconds)
     elif kind == "ours_lean":
         out = run_ours(net, rou, begin, seconds, lean=True)
+    elif kind == "ours_fast":
+        out = run_ours(net, rou, begin, seconds, lean="fast")
     elif kind == "sumo_rl":
         out = run_sumo_rl(net, rou, begin, seconds)
     elif kind.startswith("vec_env"):
@@ -285,7 +317,7 @@ def main() -> None:
         f"\n{args.seconds} s episodes, 3 s decisions, masked random actions, {args.rounds} rounds, cpu={os.cpu_count()}"
     )
     lights = {n: len(make_ours(*net_files(n), 10, True).possible_agents) for n in names}
-    pairs = [("ours", "bare_replay"), ("ours_lean", "bare_replay"), ("ours", "sumo_rl"), ("ours_lean", "sumo_rl")]
+    pairs = [(k, b) for b in ("bare_replay", "sumo_rl") for k in ("ours", "ours_lean", "ours_fast")]
     pairs = [(a, b) for a, b in pairs if a in kinds and b in kinds]
     # "cpu" (sim-s per CPU-s of the process: robust to other processes' load) decides the targets
     ratios: dict[str, dict[str, dict[str, tuple[float, float]]]] = {"cpu": {}, "wall": {}}
@@ -319,9 +351,19 @@ def main() -> None:
             ("processes x1", "ours", 1),
             ("processes x2", "ours", 2),
         ):
-            tries = [sum(r["rate"] for r in measure(kind, name, args.seconds, nprocs)) for _ in range(args.rounds)]
+            tries, details = [], []
+            for _ in range(args.rounds):
+                results = measure(kind, name, args.seconds, nprocs)
+                tries.append(sum(r["rate"] for r in results))
+                details.extend(r for r in results if "wall_us_per_step" in r)
             workers[label] = tries
-            print(f"workers {label:14s} aggregate sim-s/wall-s: " + " ".join(f"{x:.0f}" for x in tries), flush=True)
+            line = f"workers {label:14s} aggregate sim-s/wall-s: " + " ".join(f"{x:.0f}" for x in tries)
+            if details:  # where a vec-env step's wall time goes
+                wall = statistics.median(d["wall_us_per_step"] for d in details)
+                parent = statistics.median(d["parent_cpu_us_per_step"] for d in details)
+                worker = statistics.median(w for d in details for w in d["worker_cpu_us_per_step"])
+                line += f"  (per step: wall {wall:.0f} us, parent CPU {parent:.0f} us, worker CPU {worker:.0f} us)"
+            print(line, flush=True)
 
     print("\ntargets (issue 13; CPU-time ratios, paired median / best): ours >= 0.75 x bare replay (all nets),")
     print(

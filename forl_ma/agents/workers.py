@@ -83,12 +83,14 @@ def _rebuild_array(data: bytes, dtype: str, shape: tuple) -> np.ndarray:
 
 
 class _ReplyPickler(pickle.Pickler):
-    """Pickles a worker's reply with plain numeric numpy arrays as (bytes, dtype, shape).
+    """Pickles a message on a worker's pipe (commands and replies) with plain numeric numpy
+    arrays as (bytes, dtype, shape).
 
     NumPy's own reduction costs ~10 µs per small array; a traffic env's step reply holds several
     per light (observations, lane counts, masks), so this made up most of the serialisation time
-    (grid4x4: ~0.9 ms of a 7 ms step). The parent unpickles it with plain :func:`pickle.loads`.
-    Other objects (and arrays of other dtypes or subclasses) pickle as usual.
+    (grid4x4: ~0.9 ms of a 7 ms step), and each step command carries the actions as arrays too.
+    The other side unpickles it with plain :func:`pickle.loads`. Other objects (and arrays of
+    other dtypes or subclasses) pickle as usual.
     """
 
     def reducer_override(self, obj):
@@ -108,6 +110,11 @@ def _reply(remote, status: str, payload: Any) -> None:
     remote.send_bytes(_dumps((status, payload)))
 
 
+def _receive(remote) -> Any:
+    """Read one message of the other side's :func:`_dumps` (either direction of the pipe)."""
+    return pickle.loads(remote.recv_bytes())
+
+
 def _worker(remote, parent_remote, env_fn: EnvFactory, runner_kwargs: dict) -> None:
     parent_remote.close()
     runner = None
@@ -115,7 +122,7 @@ def _worker(remote, parent_remote, env_fn: EnvFactory, runner_kwargs: dict) -> N
         runner = EnvRunner(env_fn, **runner_kwargs)
         _reply(remote, "ok", None)
         while True:
-            cmd, data = remote.recv()
+            cmd, data = _receive(remote)
             if cmd == "close":
                 runner.close()
                 runner = None
@@ -185,13 +192,13 @@ class _RemoteHandle:
 
     def send(self, cmd: str, *data) -> None:
         try:
-            self.remote.send((cmd, data))
+            self.remote.send_bytes(_dumps((cmd, data)))
         except (BrokenPipeError, ConnectionResetError, EOFError, OSError):
             raise self._death() from None
 
     def recv(self) -> Any:
         try:
-            status, payload = pickle.loads(self.remote.recv_bytes())
+            status, payload = _receive(self.remote)
         except (EOFError, ConnectionResetError, BrokenPipeError, OSError):
             raise self._death() from None
         if status == "error":
@@ -216,7 +223,7 @@ class _RemoteHandle:
     def close(self) -> None:
         try:
             if self.process.is_alive():
-                self.remote.send(("close", ()))
+                self.remote.send_bytes(_dumps(("close", ())))
                 if self.remote.poll(10):
                     self.remote.recv_bytes()
         except (EOFError, BrokenPipeError, ConnectionResetError, OSError):
