@@ -20,6 +20,7 @@ from __future__ import annotations
 import ast
 import io
 import multiprocessing as mp
+import multiprocessing.connection as mp_connection
 import os
 import pickle
 import signal
@@ -344,12 +345,14 @@ class WorkerPool:
                     sent.append(k)
                 except WorkerError as exc:
                     errors[e] = exc
-            for k in sent:
-                e = envs[k]
+            failed_recv: dict[int, BaseException] = {}
+            for k in self._arrivals(envs, sent):  # workers' replies as they come (local ones in order)
                 try:
-                    results[k] = self.handles[e].recv()
+                    results[k] = self.handles[envs[k]].recv()
                 except Exception as exc:  # noqa: BLE001 - collected, the first re-raised
-                    errors[e] = exc
+                    failed_recv[k] = exc
+            for k in sorted(failed_recv):  # (in the copies' order, whatever order they replied in)
+                errors[envs[k]] = failed_recv[k]
         except BaseException as exc:  # e.g. Ctrl-C: replies may be unread; rebuild everything at reset
             self._failed.update(envs)
             if advances:
@@ -376,6 +379,21 @@ class WorkerPool:
         if advances and cmd == "reset":
             self._out_of_step = None
         return results
+
+    def _arrivals(self, envs: list[int], sent: list[int]):
+        """The positions ``k`` of ``sent`` in the order their replies can be read: worker
+        processes as each one's reply arrives (so the parent unpickles one copy's step while a
+        slower copy still runs), in-process copies (already run) first."""
+        remote: dict[Any, int] = {}
+        for k in sent:
+            h = self.handles[envs[k]]
+            if isinstance(h, _RemoteHandle):
+                remote[h.remote] = k
+            else:
+                yield k
+        while remote:
+            for conn in mp_connection.wait(list(remote)):
+                yield remote.pop(conn)
 
     def reset(self, args: Sequence[tuple]) -> list[Any]:
         """Replace failed copies with fresh ones, then reset every copy (``args``: per copy)."""
