@@ -250,6 +250,53 @@ def _cpu_seconds(pids: list[int]) -> list[float]:
     return out
 
 
+#: the parts of one simulated second of ``ours`` that ``--profile`` times (CPU time)
+PROFILE_PARTS = ("sumo_step", "lane_reads", "trip_records", "ticks_etc", "decision_reads", "decision_python")
+
+
+def run_profile(net: str, rou: str, begin: int, seconds: int, variant: str) -> dict:
+    """CPU µs per simulated second of each part of an ``ours`` episode (:data:`PROFILE_PARTS`).
+
+    ``sumo_step``: libsumo's ``simulationStep``; ``lane_reads``: the per-second lane getters
+    (halting vehicles, CO2, network CO2); ``trip_records``: the arrived vehicles' records;
+    ``ticks_etc``: the lights' per-second states and the loop; ``decision_reads``: the lanes'
+    vehicles, positions and accelerations at decisions; ``decision_python``: everything else of a
+    step (actions checked and applied, observations, rewards, infos, the random actions).
+    """
+    env = make_ours(net, rou, begin, seconds, variant)
+    clock = time.process_time
+    spent = dict.fromkeys(PROFILE_PARTS, 0.0)
+
+    def timed(fn, part):
+        def wrapper(*args):
+            t0 = clock()
+            try:
+                return fn(*args)
+            finally:
+                spent[part] += clock() - t0
+
+        return wrapper
+
+    obs, infos = env.reset(seed=0)
+    fast = env.sim.fast
+    fast.step = timed(fast.step, "sumo_step")
+    env._sampler.sample = timed(env._sampler.sample, "lane_reads")
+    env._sampler.measure = timed(env._sampler.measure, "decision_reads")
+    if env._trips is not None:
+        env._trips.sample = timed(env._trips.sample, "trip_records")
+    env._advance_one_second = timed(env._advance_one_second, "ticks_etc")
+    rng = random.Random(0)
+    c0 = clock()
+    while env.agents:
+        obs, _, _, _, infos = env.step(random_actions(env, infos, rng))
+    total = clock() - c0
+    env.close()
+    inner = spent["sumo_step"] + spent["lane_reads"] + spent["trip_records"]
+    spent["ticks_etc"] -= inner  # (the whole second was timed: keep what is left of it)
+    spent["decision_python"] = total - spent["ticks_etc"] - inner - spent["decision_reads"]
+    return {k: 1e6 * v / seconds for k, v in spent.items()} | {"total": 1e6 * total / seconds}
+
+
 def worker_main(argv: list[str]) -> None:
     kind, name, seconds = argv[0], argv[1], int(argv[2])
     net, rou, begin = net_files(name)
@@ -263,6 +310,8 @@ def worker_main(argv: list[str]) -> None:
         out = run_ours(net, rou, begin, seconds, lean="fast")
     elif kind == "sumo_rl":
         out = run_sumo_rl(net, rou, begin, seconds)
+    elif kind.startswith("profile_"):
+        out = run_profile(net, rou, begin, seconds, kind[len("profile_") :])
     elif kind.startswith("vec_env"):
         out = run_vec_env(net, rou, seconds, int(kind[len("vec_env") :]))
     else:
@@ -281,6 +330,27 @@ def measure(kind: str, name: str, seconds: int, n_procs: int = 1) -> list[dict]:
     return [json.loads(o.strip().splitlines()[-1]) for o in outs]
 
 
+def profile(names: list[str], seconds: int, rounds: int) -> None:
+    """Print CPU µs per simulated second of each part of ours (defaults, lean, fast) beside the
+    bare replay's step, medians over ``rounds`` alternated runs."""
+    variants = ("default", "lean", "fast")
+    print(f"CPU us per simulated second, median of {rounds}; load {os.getloadavg()[0]:.1f} at start")
+    head = f"{'net':20s} {'variant':8s} " + " ".join(f"{p:>15s}" for p in (*PROFILE_PARTS, "total", "bare_step"))
+    print(head)
+    for n in names:
+        runs: dict[str, list[dict]] = {v: [] for v in variants}
+        bare = []
+        for _ in range(rounds):
+            (b,) = measure("bare_replay", n, seconds)
+            bare.append(1e6 / b["cpu_rate"])
+            for v in variants:
+                runs[v].extend(measure(f"profile_{v}", n, seconds))
+        for v in variants:
+            med = [statistics.median(r[p] for r in runs[v]) for p in (*PROFILE_PARTS, "total")]
+            print(f"{n:20s} {v:8s} " + " ".join(f"{m:15.1f}" for m in med) + f" {statistics.median(bare):15.1f}")
+    print(f"load {os.getloadavg()[0]:.1f} at end")
+
+
 def paired(samples: dict, a: str, b: str, key: str) -> tuple[float, float]:
     """(median of the per-round ratios a/b of ``key``, best a / best b)."""
     ra, rb = [s[key] for s in samples[a]], [s[key] for s in samples[b]]
@@ -297,6 +367,9 @@ def main() -> None:
     ap.add_argument("--nets", default=",".join(NET_NAMES), help="comma-separated subset of " + ", ".join(NET_NAMES))
     ap.add_argument("--kinds", default=",".join(KINDS), help="comma-separated subset of " + ", ".join(KINDS))
     ap.add_argument("--workers", action="store_true", help="also measure 1 -> 2 worker scaling")
+    ap.add_argument(
+        "--profile", action="store_true", help="only: where a simulated second of ours goes, beside the bare replay"
+    )
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
     args = ap.parse_args()
     names = [n for n in args.nets.split(",") if n]
@@ -305,6 +378,9 @@ def main() -> None:
     if bad:
         ap.error(f"unknown nets/kinds {bad}")
     sumo_rl_nets()
+    if args.profile:
+        profile(names, args.seconds, args.rounds)
+        return
     samples: dict[str, dict[str, list[dict]]] = {n: {k: [] for k in kinds} for n in names}
     for r in range(args.rounds):
         for n in names:
