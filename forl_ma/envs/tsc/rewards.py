@@ -18,8 +18,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Protocol, runtime_checkable
 
+import numpy as np
+
 from forl_ma.envs.tsc.measurements import SignalMeasurement
 
+_sum = np.add.reduce
 HARD_BRAKE_MS2 = 2.5  #: deceleration above which braking is penalised [m/s²]
 DEFAULT_WEIGHTS: dict[str, float] = {"waiting": 1.0, "braking": 1.0, "co2": 0.1}
 
@@ -28,11 +31,11 @@ def reward_terms(m: SignalMeasurement, hard_brake_ms2: float = HARD_BRAKE_MS2) -
     """The three non-positive terms (module docstring) for one signal's measurement."""
     a = m.vehicle_accel
     hard = a[a < -hard_brake_ms2] if a.size else a
-    excess = float(-hard.sum() - hard_brake_ms2 * hard.size) if hard.size else 0.0
-    return {
-        "waiting": -float(m.waiting_veh_s.sum()),
+    excess = float(-_sum(hard) - hard_brake_ms2 * hard.size) if hard.size else 0.0
+    return {  # (np.add.reduce is what ndarray.sum calls, without its Python layers)
+        "waiting": -float(_sum(m.waiting_veh_s)),
         "braking": -excess,
-        "co2": -float(m.co2_mg.sum()) / 1000.0,
+        "co2": -float(_sum(m.co2_mg)) / 1000.0,
     }
 
 

@@ -22,6 +22,7 @@ it changes.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -158,7 +159,7 @@ class TrafficSignal:
         self._reset_state(0.0)
 
     # ------------------------------------------------------------ static helpers
-    @property
+    @functools.cached_property
     def n_green(self) -> int:
         """Number of green phases = size of the action space."""
         return len(self.green_phases)
@@ -240,11 +241,16 @@ class TrafficSignal:
         return self.external is None and bool(self.clock.pending or self.time_in_green(now) < self.min_green)
 
     def action_mask(self, now: float) -> np.ndarray:
-        """``int8`` array of shape ``(n_green,)``: 1 where the action is allowed at ``now``."""
+        """``int8`` array of shape ``(n_green,)``: 1 where the action is allowed at ``now``
+        (a new array each call)."""
         if self._locked(now):
             mask = np.zeros(self.n_green, dtype=np.int8)
             mask[self.clock.green] = 1
             return mask
+        return self._all_allowed.copy()
+
+    @functools.cached_property
+    def _all_allowed(self) -> np.ndarray:
         return np.ones(self.n_green, dtype=np.int8)
 
     def check_action(self, action: int, now: float) -> None:
