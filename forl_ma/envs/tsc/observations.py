@@ -148,7 +148,14 @@ class _BatchLayout:
     (:meth:`DefaultObservation.observe_all`); built once per set of lights."""
 
     def __init__(self, fn: DefaultObservation, signals: Sequence[TrafficSignal]) -> None:
-        starts, trans, vol_pos, cell_base, lane_app, inv_caps, lane_offsets, bounds = [], [], [], [], [], [], [], []
+        starts: list[int] = []
+        trans: list[int] = []
+        vol_pos: list[int] = []
+        cell_base: list[int] = []
+        lane_app: list[int] = []
+        inv_caps: list[np.ndarray] = []
+        lane_offsets: list[int] = []
+        bounds: list[tuple[int, int]] = []
         pos = n_lanes = n_app = 0
         for s in signals:
             app, inv_cap = fn._layout(s)
