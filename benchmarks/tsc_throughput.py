@@ -297,6 +297,59 @@ def run_profile(net: str, rou: str, begin: int, seconds: int, variant: str) -> d
     return {k: 1e6 * v / seconds for k, v in spent.items()} | {"total": 1e6 * total / seconds}
 
 
+def run_step_cost(net: str, rou: str, begin: int, seconds: int) -> dict:
+    """CPU µs of bare libsumo's ``simulationStep`` after different work between the steps.
+
+    Blocks of 25 steps rotate through: nothing (``tight``), pure-Python arithmetic (~0.1 ms),
+    Python allocations (~0.1 ms), and the per-second lane getters of ours (halting and CO2 of
+    every incoming lane). The step itself is the same; what differs is what the work between
+    the steps left in the CPU caches.
+    """
+    import libsumo
+    from libsumo import _libsumo as raw
+
+    env = make_ours(net, rou, begin, 10, True)  # only for its incoming lanes
+    lanes = list(env._sampler.lanes)
+    env.close()
+    libsumo.start(["sumo", *base_sumo_args(net, rou, seed=0, time_to_teleport=-1, begin_seconds=begin)])
+    junk: list = []
+
+    def arithmetic():
+        x = 0
+        for i in range(3000):
+            x += i * i
+
+    def allocations():
+        junk.clear()
+        junk.extend([list(range(50)) for _ in range(200)])
+
+    def getters():
+        list(map(raw.lane_getLastStepHaltingNumber, lanes))
+        list(map(raw.lane_getCO2Emission, lanes))
+
+    work = {"tight": None, "python_arithmetic": arithmetic, "python_allocations": allocations, "lane_getters": getters}
+    spent = dict.fromkeys(work, 0.0)
+    count = dict.fromkeys(work, 0)
+    t = begin
+    for _ in range(100):  # warm-up: vehicles on the network
+        t += 1
+        raw.simulation_step(t)
+    names = list(work)
+    for block in range(max(4, (seconds - 100) // 25)):
+        name = names[block % len(names)]
+        fn = work[name]
+        for _ in range(25):
+            if fn is not None:
+                fn()
+            t += 1
+            c0 = time.process_time()
+            raw.simulation_step(t)
+            spent[name] += time.process_time() - c0
+            count[name] += 1
+    libsumo.close()
+    return {k: 1e6 * spent[k] / count[k] for k in work}
+
+
 def worker_main(argv: list[str]) -> None:
     kind, name, seconds = argv[0], argv[1], int(argv[2])
     net, rou, begin = net_files(name)
@@ -310,6 +363,8 @@ def worker_main(argv: list[str]) -> None:
         out = run_ours(net, rou, begin, seconds, lean="fast")
     elif kind == "sumo_rl":
         out = run_sumo_rl(net, rou, begin, seconds)
+    elif kind == "step_cost":
+        out = run_step_cost(net, rou, begin, seconds)
     elif kind.startswith("profile_"):
         out = run_profile(net, rou, begin, seconds, kind[len("profile_") :])
     elif kind.startswith("vec_env"):
@@ -368,6 +423,9 @@ def main() -> None:
     ap.add_argument("--kinds", default=",".join(KINDS), help="comma-separated subset of " + ", ".join(KINDS))
     ap.add_argument("--workers", action="store_true", help="also measure 1 -> 2 worker scaling")
     ap.add_argument(
+        "--step-cost", action="store_true", help="only: bare SUMO step cost after different work between steps"
+    )
+    ap.add_argument(
         "--profile", action="store_true", help="only: where a simulated second of ours goes, beside the bare replay"
     )
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
@@ -380,6 +438,13 @@ def main() -> None:
     sumo_rl_nets()
     if args.profile:
         profile(names, args.seconds, args.rounds)
+        return
+    if args.step_cost:
+        print(f"CPU us per bare simulationStep after the work named, load {os.getloadavg()[0]:.1f}")
+        for n in names:
+            for _ in range(args.rounds):
+                (res,) = measure("step_cost", n, args.seconds)
+                print(f"{n:20s} " + "  ".join(f"{k} {v:6.1f}" for k, v in res.items()), flush=True)
         return
     samples: dict[str, dict[str, list[dict]]] = {n: {k: [] for k in kinds} for n in names}
     for r in range(args.rounds):
