@@ -233,7 +233,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--nets", nargs="*", help="only these (names as in the table, e.g. 2x2grid cologne8 cross)")
     parser.add_argument("--timesteps", type=int, default=2048, help="agent steps to train per network")
     parser.add_argument("--episode-seconds", type=int, default=600, help="episode length cap [s]")
-    parser.add_argument("--timeout", type=float, default=1200, help="per network [s]")
+    parser.add_argument(
+        "--timeout", type=float, default=3600, help="per network [s] (A10KW, 3x3grid: minutes when loaded)"
+    )
     parser.add_argument("--out", type=Path, default=None, help="run folders (default: a temporary folder)")
     args = parser.parse_args(argv)
     found, notes = scenarios(args.nets)
