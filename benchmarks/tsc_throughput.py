@@ -11,6 +11,8 @@ decisions, 2 s yellow, 5 s min green, no teleports (sumo-rl's dynamics), masked 
 - ``ours``         ``tsc_v0`` with its default measurements (``co2="all"``: network CO2 every
                    second, ``vehicle_records=True``: trip records → the paper's metrics);
 - ``ours_lean``    ``co2="none", vehicle_records=False``;
+- ``ours_fast``    lean and ``waiting="meandata"`` (opt-in: SUMO's laneData sums the waiting
+                   vehicle-seconds, read once per decision; 0-0.2 % lower than the exact count);
 - ``sumo_rl``      ``sumo_rl.SumoEnvironment`` (multi-agent, ``delta_time=3``) on libsumo
                    (``LIBSUMO_AS_TRACI=1``), ``action_space.sample()`` per light.
 
@@ -48,7 +50,7 @@ sys.path.insert(0, ROOT)
 
 from forl_ma.envs.tsc.sumo_command import base_sumo_args  # noqa: E402
 
-KINDS = ("bare_replay", "ours", "ours_lean", "sumo_rl")
+KINDS = ("bare_replay", "ours", "ours_lean", "ours_fast", "sumo_rl")
 NET_NAMES = ("single-intersection", "2x2grid", "grid4x4", "cologne8")
 #: sumo-rl's dynamics, used by every contender
 TIMINGS = dict(delta_t=3, yellow_time=2, min_green=5, time_to_teleport=-1)
@@ -83,10 +85,18 @@ def net_files(name: str) -> tuple[str, str, int]:
 
 
 # ----------------------------------------------------------------------------- contenders
-def make_ours(net: str, rou: str, begin: int, seconds: int, lean: bool):
+#: settings of the three variants of ours
+VARIANTS = {
+    "default": {},
+    "lean": dict(co2="none", vehicle_records=False),
+    "fast": dict(co2="none", vehicle_records=False, waiting="meandata"),
+}
+
+
+def make_ours(net: str, rou: str, begin: int, seconds: int, lean: bool | str):
     from forl_ma.envs import registry
 
-    extra = dict(co2="none", vehicle_records=False) if lean else {}
+    extra = VARIANTS[lean if isinstance(lean, str) else ("lean" if lean else "default")]
     return registry.make_parallel_env(
         "tsc_v0", net_file=net, route_file=rou, episode_seconds=seconds, begin_seconds=begin, **TIMINGS, **extra
     )
@@ -102,7 +112,7 @@ def random_actions(env, infos, rng: random.Random) -> dict:
     return acts
 
 
-def run_ours(net: str, rou: str, begin: int, seconds: int, lean: bool = False, record=None) -> dict:
+def run_ours(net: str, rou: str, begin: int, seconds: int, lean: bool | str = False, record=None) -> dict:
     """One seeded episode; sim-s per wall-s, and the loop's time outside ``simulationStep``."""
     env = make_ours(net, rou, begin, seconds, lean)
     if record is not None:
@@ -209,15 +219,135 @@ def run_vec_env(net: str, rou: str, seconds: int, copies: int) -> dict:
         infos = list(vec.reset_infos)
         rng = random.Random(0)
         steps = seconds // TIMINGS["delta_t"] - 1  # stay inside one episode (no auto-reset timed)
-        t0 = time.perf_counter()
+        pids = [p.pid for p in vec.processes]
+        w_cpu0, c0, t0 = _cpu_seconds(pids), time.process_time(), time.perf_counter()
         for _ in range(steps):  # uniform over each slot's allowed greens, as in run_ours
             acts = np.array([rng.choice(np.flatnonzero(info["action_mask"]).tolist()) for info in infos])
             vec.step_async(acts)
             infos = vec.step_wait()[3]
-        wall = time.perf_counter() - t0
+        wall, parent = time.perf_counter() - t0, time.process_time() - c0
+        workers = [b - a for a, b in zip(w_cpu0, _cpu_seconds(pids))]
     finally:
         vec.close()
-    return {"rate": copies * steps * TIMINGS["delta_t"] / wall}
+    return {
+        "rate": copies * steps * TIMINGS["delta_t"] / wall,
+        "wall_us_per_step": 1e6 * wall / steps,
+        "parent_cpu_us_per_step": 1e6 * parent / steps,
+        "worker_cpu_us_per_step": [1e6 * w / steps for w in workers],
+    }
+
+
+def _cpu_seconds(pids: list[int]) -> list[float]:
+    """User + system CPU seconds of each process (Linux ``/proc``; NaN elsewhere)."""
+    out = []
+    for pid in pids:
+        try:
+            with open(f"/proc/{pid}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+            out.append((int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK"))
+        except (OSError, ValueError, IndexError):
+            out.append(float("nan"))
+    return out
+
+
+#: the parts of one simulated second of ``ours`` that ``--profile`` times (CPU time)
+PROFILE_PARTS = ("sumo_step", "lane_reads", "trip_records", "ticks_etc", "decision_reads", "decision_python")
+
+
+def run_profile(net: str, rou: str, begin: int, seconds: int, variant: str) -> dict:
+    """CPU µs per simulated second of each part of an ``ours`` episode (:data:`PROFILE_PARTS`).
+
+    ``sumo_step``: libsumo's ``simulationStep``; ``lane_reads``: the per-second lane getters
+    (halting vehicles, CO2, network CO2); ``trip_records``: the arrived vehicles' records;
+    ``ticks_etc``: the lights' per-second states and the loop; ``decision_reads``: the lanes'
+    vehicles, positions and accelerations at decisions; ``decision_python``: everything else of a
+    step (actions checked and applied, observations, rewards, infos, the random actions).
+    """
+    env = make_ours(net, rou, begin, seconds, variant)
+    clock = time.process_time
+    spent = dict.fromkeys(PROFILE_PARTS, 0.0)
+
+    def timed(fn, part):
+        def wrapper(*args):
+            t0 = clock()
+            try:
+                return fn(*args)
+            finally:
+                spent[part] += clock() - t0
+
+        return wrapper
+
+    obs, infos = env.reset(seed=0)
+    fast = env.sim.fast
+    fast.step = timed(fast.step, "sumo_step")
+    env._sampler.sample = timed(env._sampler.sample, "lane_reads")
+    env._sampler.measure = timed(env._sampler.measure, "decision_reads")
+    if env._trips is not None:
+        env._trips.sample = timed(env._trips.sample, "trip_records")
+    env._advance_one_second = timed(env._advance_one_second, "ticks_etc")
+    rng = random.Random(0)
+    c0 = clock()
+    while env.agents:
+        obs, _, _, _, infos = env.step(random_actions(env, infos, rng))
+    total = clock() - c0
+    env.close()
+    inner = spent["sumo_step"] + spent["lane_reads"] + spent["trip_records"]
+    spent["ticks_etc"] -= inner  # (the whole second was timed: keep what is left of it)
+    spent["decision_python"] = total - spent["ticks_etc"] - inner - spent["decision_reads"]
+    return {k: 1e6 * v / seconds for k, v in spent.items()} | {"total": 1e6 * total / seconds}
+
+
+def run_step_cost(net: str, rou: str, begin: int, seconds: int) -> dict:
+    """CPU µs of bare libsumo's ``simulationStep`` after different work between the steps.
+
+    Blocks of 25 steps rotate through: nothing (``tight``), pure-Python arithmetic (~0.1 ms),
+    Python allocations (~0.1 ms), and the per-second lane getters of ours (halting and CO2 of
+    every incoming lane). The step itself is the same; what differs is what the work between
+    the steps left in the CPU caches.
+    """
+    import libsumo
+    from libsumo import _libsumo as raw
+
+    env = make_ours(net, rou, begin, 10, True)  # only for its incoming lanes
+    lanes = list(env._sampler.lanes)
+    env.close()
+    libsumo.start(["sumo", *base_sumo_args(net, rou, seed=0, time_to_teleport=-1, begin_seconds=begin)])
+    junk: list = []
+
+    def arithmetic():
+        x = 0
+        for i in range(3000):
+            x += i * i
+
+    def allocations():
+        junk.clear()
+        junk.extend([list(range(50)) for _ in range(200)])
+
+    def getters():
+        list(map(raw.lane_getLastStepHaltingNumber, lanes))
+        list(map(raw.lane_getCO2Emission, lanes))
+
+    work = {"tight": None, "python_arithmetic": arithmetic, "python_allocations": allocations, "lane_getters": getters}
+    spent = dict.fromkeys(work, 0.0)
+    count = dict.fromkeys(work, 0)
+    t = begin
+    for _ in range(100):  # warm-up: vehicles on the network
+        t += 1
+        raw.simulation_step(t)
+    names = list(work)
+    for block in range(max(4, (seconds - 100) // 25)):
+        name = names[block % len(names)]
+        fn = work[name]
+        for _ in range(25):
+            if fn is not None:
+                fn()
+            t += 1
+            c0 = time.process_time()
+            raw.simulation_step(t)
+            spent[name] += time.process_time() - c0
+            count[name] += 1
+    libsumo.close()
+    return {k: 1e6 * spent[k] / count[k] for k in work}
 
 
 def worker_main(argv: list[str]) -> None:
@@ -229,8 +359,14 @@ def worker_main(argv: list[str]) -> None:
         out = run_ours(net, rou, begin, seconds)
     elif kind == "ours_lean":
         out = run_ours(net, rou, begin, seconds, lean=True)
+    elif kind == "ours_fast":
+        out = run_ours(net, rou, begin, seconds, lean="fast")
     elif kind == "sumo_rl":
         out = run_sumo_rl(net, rou, begin, seconds)
+    elif kind == "step_cost":
+        out = run_step_cost(net, rou, begin, seconds)
+    elif kind.startswith("profile_"):
+        out = run_profile(net, rou, begin, seconds, kind[len("profile_") :])
     elif kind.startswith("vec_env"):
         out = run_vec_env(net, rou, seconds, int(kind[len("vec_env") :]))
     else:
@@ -249,6 +385,27 @@ def measure(kind: str, name: str, seconds: int, n_procs: int = 1) -> list[dict]:
     return [json.loads(o.strip().splitlines()[-1]) for o in outs]
 
 
+def profile(names: list[str], seconds: int, rounds: int) -> None:
+    """Print CPU µs per simulated second of each part of ours (defaults, lean, fast) beside the
+    bare replay's step, medians over ``rounds`` alternated runs."""
+    variants = ("default", "lean", "fast")
+    print(f"CPU us per simulated second, median of {rounds}; load {os.getloadavg()[0]:.1f} at start")
+    head = f"{'net':20s} {'variant':8s} " + " ".join(f"{p:>15s}" for p in (*PROFILE_PARTS, "total", "bare_step"))
+    print(head)
+    for n in names:
+        runs: dict[str, list[dict]] = {v: [] for v in variants}
+        bare = []
+        for _ in range(rounds):
+            (b,) = measure("bare_replay", n, seconds)
+            bare.append(1e6 / b["cpu_rate"])
+            for v in variants:
+                runs[v].extend(measure(f"profile_{v}", n, seconds))
+        for v in variants:
+            med = [statistics.median(r[p] for r in runs[v]) for p in (*PROFILE_PARTS, "total")]
+            print(f"{n:20s} {v:8s} " + " ".join(f"{m:15.1f}" for m in med) + f" {statistics.median(bare):15.1f}")
+    print(f"load {os.getloadavg()[0]:.1f} at end")
+
+
 def paired(samples: dict, a: str, b: str, key: str) -> tuple[float, float]:
     """(median of the per-round ratios a/b of ``key``, best a / best b)."""
     ra, rb = [s[key] for s in samples[a]], [s[key] for s in samples[b]]
@@ -265,6 +422,12 @@ def main() -> None:
     ap.add_argument("--nets", default=",".join(NET_NAMES), help="comma-separated subset of " + ", ".join(NET_NAMES))
     ap.add_argument("--kinds", default=",".join(KINDS), help="comma-separated subset of " + ", ".join(KINDS))
     ap.add_argument("--workers", action="store_true", help="also measure 1 -> 2 worker scaling")
+    ap.add_argument(
+        "--step-cost", action="store_true", help="only: bare SUMO step cost after different work between steps"
+    )
+    ap.add_argument(
+        "--profile", action="store_true", help="only: where a simulated second of ours goes, beside the bare replay"
+    )
     ap.add_argument("--out", default=os.path.join(ROOT, "results"))
     args = ap.parse_args()
     names = [n for n in args.nets.split(",") if n]
@@ -273,6 +436,16 @@ def main() -> None:
     if bad:
         ap.error(f"unknown nets/kinds {bad}")
     sumo_rl_nets()
+    if args.profile:
+        profile(names, args.seconds, args.rounds)
+        return
+    if args.step_cost:
+        print(f"CPU us per bare simulationStep after the work named, load {os.getloadavg()[0]:.1f}")
+        for n in names:
+            for _ in range(args.rounds):
+                (res,) = measure("step_cost", n, args.seconds)
+                print(f"{n:20s} " + "  ".join(f"{k} {v:6.1f}" for k, v in res.items()), flush=True)
+        return
     samples: dict[str, dict[str, list[dict]]] = {n: {k: [] for k in kinds} for n in names}
     for r in range(args.rounds):
         for n in names:
@@ -285,7 +458,7 @@ def main() -> None:
         f"\n{args.seconds} s episodes, 3 s decisions, masked random actions, {args.rounds} rounds, cpu={os.cpu_count()}"
     )
     lights = {n: len(make_ours(*net_files(n), 10, True).possible_agents) for n in names}
-    pairs = [("ours", "bare_replay"), ("ours_lean", "bare_replay"), ("ours", "sumo_rl"), ("ours_lean", "sumo_rl")]
+    pairs = [(k, b) for b in ("bare_replay", "sumo_rl") for k in ("ours", "ours_lean", "ours_fast")]
     pairs = [(a, b) for a, b in pairs if a in kinds and b in kinds]
     # "cpu" (sim-s per CPU-s of the process: robust to other processes' load) decides the targets
     ratios: dict[str, dict[str, dict[str, tuple[float, float]]]] = {"cpu": {}, "wall": {}}
@@ -319,9 +492,19 @@ def main() -> None:
             ("processes x1", "ours", 1),
             ("processes x2", "ours", 2),
         ):
-            tries = [sum(r["rate"] for r in measure(kind, name, args.seconds, nprocs)) for _ in range(args.rounds)]
+            tries, details = [], []
+            for _ in range(args.rounds):
+                results = measure(kind, name, args.seconds, nprocs)
+                tries.append(sum(r["rate"] for r in results))
+                details.extend(r for r in results if "wall_us_per_step" in r)
             workers[label] = tries
-            print(f"workers {label:14s} aggregate sim-s/wall-s: " + " ".join(f"{x:.0f}" for x in tries), flush=True)
+            line = f"workers {label:14s} aggregate sim-s/wall-s: " + " ".join(f"{x:.0f}" for x in tries)
+            if details:  # where a vec-env step's wall time goes
+                wall = statistics.median(d["wall_us_per_step"] for d in details)
+                parent = statistics.median(d["parent_cpu_us_per_step"] for d in details)
+                worker = statistics.median(w for d in details for w in d["worker_cpu_us_per_step"])
+                line += f"  (per step: wall {wall:.0f} us, parent CPU {parent:.0f} us, worker CPU {worker:.0f} us)"
+            print(line, flush=True)
 
     print("\ntargets (issue 13; CPU-time ratios, paired median / best): ours >= 0.75 x bare replay (all nets),")
     print(

@@ -18,8 +18,11 @@ and its exit signal or code, never as a raw pipe error.
 from __future__ import annotations
 
 import ast
+import io
 import multiprocessing as mp
+import multiprocessing.connection as mp_connection
 import os
+import pickle
 import signal
 import sys
 import traceback
@@ -27,6 +30,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from types import FrameType
 from typing import Any
+
+import numpy as np
 
 from forl_ma.agents.env_runner import EnvFactory, EnvRunner
 
@@ -72,28 +77,67 @@ def _exit_description(exitcode: int | None) -> str:
     return f"exited with code {exitcode}"
 
 
+def _rebuild_array(data: bytes, dtype: str, shape: tuple) -> np.ndarray:
+    """A writable array of its own from :class:`_ReplyPickler`'s bytes."""
+    a = np.frombuffer(bytearray(data), dtype=dtype)
+    return a if len(shape) == 1 else a.reshape(shape)
+
+
+class _ReplyPickler(pickle.Pickler):
+    """Pickles a message on a worker's pipe (commands and replies) with plain numeric numpy
+    arrays as (bytes, dtype, shape).
+
+    NumPy's own reduction costs ~10 µs per small array; a traffic env's step reply holds several
+    per light (observations, lane counts, masks), so this made up most of the serialisation time
+    (grid4x4: ~0.9 ms of a 7 ms step), and each step command carries the actions as arrays too.
+    The other side unpickles it with plain :func:`pickle.loads`. Other objects (and arrays of
+    other dtypes or subclasses) pickle as usual.
+    """
+
+    def reducer_override(self, obj):
+        if type(obj) is np.ndarray and obj.dtype.kind in "biufc" and not obj.dtype.metadata:
+            return _rebuild_array, (obj.tobytes(), obj.dtype.str, obj.shape)
+        return NotImplemented
+
+
+def _dumps(obj: Any) -> bytes:
+    buf = io.BytesIO()
+    _ReplyPickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(obj)
+    return buf.getvalue()
+
+
+def _reply(remote, status: str, payload: Any) -> None:
+    """Send ``(status, payload)`` to the parent (read by :meth:`_RemoteHandle.recv`)."""
+    remote.send_bytes(_dumps((status, payload)))
+
+
+def _receive(remote) -> Any:
+    """Read one message of the other side's :func:`_dumps` (either direction of the pipe)."""
+    return pickle.loads(remote.recv_bytes())
+
+
 def _worker(remote, parent_remote, env_fn: EnvFactory, runner_kwargs: dict) -> None:
     parent_remote.close()
     runner = None
     try:
         runner = EnvRunner(env_fn, **runner_kwargs)
-        remote.send(("ok", None))
+        _reply(remote, "ok", None)
         while True:
-            cmd, data = remote.recv()
+            cmd, data = _receive(remote)
             if cmd == "close":
                 runner.close()
                 runner = None
-                remote.send(("ok", None))
+                _reply(remote, "ok", None)
                 break
             try:
-                remote.send(("ok", getattr(runner, cmd)(*data)))
+                _reply(remote, "ok", getattr(runner, cmd)(*data))
             except Exception as exc:  # noqa: BLE001 - report, keep serving (the pool decides what happens next)
-                remote.send(("error", (type(exc).__name__, str(exc), traceback.format_exc())))
+                _reply(remote, "error", (type(exc).__name__, str(exc), traceback.format_exc()))
     except (EOFError, KeyboardInterrupt, BrokenPipeError):
         pass
     except Exception as exc:  # noqa: BLE001 - construction failed: report it
         try:
-            remote.send(("error", (type(exc).__name__, str(exc), traceback.format_exc())))
+            _reply(remote, "error", (type(exc).__name__, str(exc), traceback.format_exc()))
         except Exception:  # noqa: BLE001, S110 - the parent is gone; nothing to report to
             pass
     finally:
@@ -149,13 +193,13 @@ class _RemoteHandle:
 
     def send(self, cmd: str, *data) -> None:
         try:
-            self.remote.send((cmd, data))
+            self.remote.send_bytes(_dumps((cmd, data)))
         except (BrokenPipeError, ConnectionResetError, EOFError, OSError):
             raise self._death() from None
 
     def recv(self) -> Any:
         try:
-            status, payload = self.remote.recv()
+            status, payload = _receive(self.remote)
         except (EOFError, ConnectionResetError, BrokenPipeError, OSError):
             raise self._death() from None
         if status == "error":
@@ -180,9 +224,9 @@ class _RemoteHandle:
     def close(self) -> None:
         try:
             if self.process.is_alive():
-                self.remote.send(("close", ()))
+                self.remote.send_bytes(_dumps(("close", ())))
                 if self.remote.poll(10):
-                    self.remote.recv()
+                    self.remote.recv_bytes()
         except (EOFError, BrokenPipeError, ConnectionResetError, OSError):
             pass
         self.process.join(timeout=10)
@@ -301,12 +345,14 @@ class WorkerPool:
                     sent.append(k)
                 except WorkerError as exc:
                     errors[e] = exc
-            for k in sent:
-                e = envs[k]
+            failed_recv: dict[int, BaseException] = {}
+            for k in self._arrivals(envs, sent):  # workers' replies as they come (local ones in order)
                 try:
-                    results[k] = self.handles[e].recv()
+                    results[k] = self.handles[envs[k]].recv()
                 except Exception as exc:  # noqa: BLE001 - collected, the first re-raised
-                    errors[e] = exc
+                    failed_recv[k] = exc
+            for k in sorted(failed_recv):  # (in the copies' order, whatever order they replied in)
+                errors[envs[k]] = failed_recv[k]
         except BaseException as exc:  # e.g. Ctrl-C: replies may be unread; rebuild everything at reset
             self._failed.update(envs)
             if advances:
@@ -333,6 +379,21 @@ class WorkerPool:
         if advances and cmd == "reset":
             self._out_of_step = None
         return results
+
+    def _arrivals(self, envs: list[int], sent: list[int]):
+        """The positions ``k`` of ``sent`` in the order their replies can be read: worker
+        processes as each one's reply arrives (so the parent unpickles one copy's step while a
+        slower copy still runs), in-process copies (already run) first."""
+        remote: dict[Any, int] = {}
+        for k in sent:
+            h = self.handles[envs[k]]
+            if isinstance(h, _RemoteHandle):
+                remote[h.remote] = k
+            else:
+                yield k
+        while remote:
+            for conn in mp_connection.wait(list(remote)):
+                yield remote.pop(conn)
 
     def reset(self, args: Sequence[tuple]) -> list[Any]:
         """Replace failed copies with fresh ones, then reset every copy (``args``: per copy)."""
