@@ -40,7 +40,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from traci import constants as tc
 
 from forl_ma.glosa.advisory import advisory_unchecked
 from forl_ma.glosa.config import GlosaConfig
@@ -51,7 +50,7 @@ from forl_ma.glosa.queue_advisory import (
     QUEUE_STARTUP_S,
     catches_green_faster,
     passable_timeline,
-    queue_aware_advisory,
+    queue_aware_target,
 )
 from forl_ma.glosa.signal_view import SignalView
 from forl_ma.glosa.spat import SignalProgram, SpatTimeline, state_green
@@ -63,8 +62,6 @@ RECEIVER_ID = "glosa_fleet"
 #: with the ``"speed_up"`` component: the speed factor a vehicle gets to catch the green
 #: showing now (SUMO's ``device.glosa.max-speedfactor`` default)
 MAX_SPEED_FACTOR = 1.1
-_VARS = (tc.VAR_SPEED, tc.VAR_ALLOWED_SPEED)
-_QUEUE_VARS = _VARS + (tc.VAR_LANE_ID,)
 
 
 class GlosaFleet:
@@ -106,7 +103,11 @@ class GlosaFleet:
         self._flags = {name: name in self._components for name in ADVISORY_FLAGS}
         self._paper = not any(self._flags.values())
         self._flags["queue"] = False  # the fleet applies the queue (cached per link and second)
-        self._vars = _QUEUE_VARS if "queue" in self._components else _VARS
+        #: the flags of queue_advisory.queue_aware_target, in its order
+        target_flags = ("earliest_arrival", "release_on_green", "full_speed_arrival", "known_green", "feasible_only")
+        self._target_flags = tuple(self._flags[n] for n in target_flags)
+        self._lane_length: dict[str, float] = {}  # lane → length [m] (the network is static)
+        self._conn = None
         self.reset(0)
 
     # ------------------------------------------------------------ episode
@@ -122,6 +123,7 @@ class GlosaFleet:
         self._first_seen: dict[str, tuple[str, float]] = {}  # vehicle id → (light, distance [m]) first seen
         self._boosted: dict[str, tuple[str, float]] = {}  # vehicle id → (light, original speed factor)
         self._speed_factor: dict[str, float] = {}  # vehicle id → its own speed factor (read once)
+        self._next: dict[str, tuple] = {}  # vehicle id → its next light on its lane (_next_light)
         self._green_hist: dict[str, dict[float, int]] = {tls: {} for tls in self.views}
         self._wrong: dict[str, Any] = {}  # tls → message found wrong (on_wrong="release")
         self._prev_now: dict[str, tuple[float, np.ndarray]] = {}  # tls → (time, links[:, 0])
@@ -203,16 +205,38 @@ class GlosaFleet:
                 pass
             self.stats["released"] += 1
 
+    def _next_light(self, vehicle, vid: str, lane: str) -> tuple:
+        """The vehicle's next light seen from its lane, read from SUMO once per lane (SUMO's
+        ``getNextTLS`` follows the vehicle's best lanes, which change only with its lane):
+        ``(lane, tls, link index, lane length or None, distance [m], allowed speed or
+        None)``; ``tls`` None when no light lies ahead. A lane length means the light's link
+        leaves this very lane, so the distance to its stop line is exactly ``length −
+        position``, the same float ``getNextTLS`` computes; None means the light is further
+        on and its distance is read from SUMO each second. The allowed speed [m/s] is filled
+        in when first needed."""
+        nxt = vehicle.getNextTLS(vid)
+        if not nxt:
+            return (lane, None, -1, None, 0.0, None)
+        tls, idx, dist, _state = nxt[0]
+        length = self._lane_length.get(lane)
+        if length is None:
+            length = self._lane_length[lane] = self._conn.lane.getLength(lane)
+        exact = dist == length - vehicle.getLanePosition(vid)
+        return (lane, tls, int(idx), length if exact else None, dist, None)
+
     def step(self, env) -> None:
         """Advise equipped vehicles at the env's current second (the env's step listener)."""
         conn, now = env.conn, float(env.sim_time)
+        self._conn = conn
         vehicle, cfg = conn.vehicle, self.config
+        next_cache = self._next
         for vid in conn.simulation.getArrivedIDList():
             self._active.pop(vid, None)
             self._controlled.pop(vid, None)
             self._first_seen.pop(vid, None)
             self._boosted.pop(vid, None)
             self._speed_factor.pop(vid, None)
+            next_cache.pop(vid, None)
         p = cfg.penetration
         for vid in conn.simulation.getDepartedIDList():
             eq = bool(self._rng.random() < p)
@@ -220,18 +244,16 @@ class GlosaFleet:
             self.stats["departed"] += 1
             if eq:
                 self.stats["equipped"] += 1
-                vehicle.subscribe(vid, self._vars)
                 self._active[vid] = None
         self._note_greens(now)
         if not self._active:
             return
         timelines = self._timelines(conn, now)
-        results = vehicle.getAllSubscriptionResults()
         rng_m = math.inf if cfg.range_m is None else cfg.range_m
         v_min, a_max, horizon, decel = cfg.v_min, cfg.a_max, cfg.horizon_s, cfg.decel_s2
         comp = self._components
         use_paper = self._paper
-        flags = self._flags
+        flags = self._target_flags
         clear_m = cfg.insertion_clear_m if "approach_range" in comp else None
         hyst = cfg.hysteresis_mps if "hysteresis" in comp else 0.0
         use_queue = "queue" in comp
@@ -240,68 +262,102 @@ class GlosaFleet:
         lanes_now: dict[str, tuple] = {}  # lane → (vehicle ids, halting), once per second
         links: dict[tuple[str, int], list] = {}  # (tls, link) → timeline as a list, once per second
         first_seen = self._first_seen
+        controlled, boosted = self._controlled, self._boosted
+        get_lane, get_pos, get_speed = vehicle.getLaneID, vehicle.getLanePosition, vehicle.getSpeed
+        light_set = self._light_set
+        fixed_vmax = float(cfg.v_max) if cfg.v_max is not None else None
+        advised = 0
         for vid in self._active:
-            res = results.get(vid)
-            if res is None:  # teleporting or just gone
-                continue
-            nxt = vehicle.getNextTLS(vid)
-            if not nxt:
-                self._release(vehicle, vid)
-                if vid in self._boosted:
+            lane_id = get_lane(vid)
+            nc = next_cache.get(vid)
+            if nc is None or nc[0] != lane_id or not lane_id:
+                nc = self._next_light(vehicle, vid, lane_id)
+                if lane_id:
+                    next_cache[vid] = nc
+                dist = nc[4]
+            elif nc[1] is None:
+                dist = 0.0
+            elif nc[3] is not None:
+                dist = nc[3] - get_pos(vid)
+            else:  # the light lies beyond this lane: SUMO's distance, exactly
+                nxt = vehicle.getNextTLS(vid)
+                if not nxt:
+                    nc = (lane_id, None, -1, None, 0.0, None)
+                    next_cache[vid] = nc
+                else:
+                    dist = nxt[0][2]
+            tls = nc[1]
+            if tls is None:
+                if vid in controlled:
+                    self._release(vehicle, vid)
+                if vid in boosted:
                     self._unboost(vehicle, vid)
                 continue
-            tls, idx, dist, _state = nxt[0]
+            idx = nc[2]
             if clear_m is not None:
                 seen = first_seen.get(vid)
                 if seen is None or seen[0] != tls:
                     first_seen[vid] = seen = (tls, dist)
                 if dist > seen[1] - clear_m:
-                    self._release(vehicle, vid)
+                    if vid in controlled:
+                        self._release(vehicle, vid)
                     continue
-            boost = self._boosted.get(vid)
-            if boost is not None and boost[0] != tls:  # passed the light it was sped up for
-                self._unboost(vehicle, vid)
-            tl = timelines.get(tls) if tls in self._light_set else None
+            if boosted:
+                boost = boosted.get(vid)
+                if boost is not None and boost[0] != tls:  # passed the light it was sped up for
+                    self._unboost(vehicle, vid)
+            tl = timelines.get(tls) if tls in light_set else None
             if tl is None or dist > rng_m or tl.horizon == 0 or idx >= tl.n_links:
-                self._release(vehicle, vid)
+                if vid in controlled:
+                    self._release(vehicle, vid)
                 continue
-            v = float(res[tc.VAR_SPEED])
-            vmax = float(cfg.v_max) if cfg.v_max is not None else float(res[tc.VAR_ALLOWED_SPEED])
+            if fixed_vmax is not None:
+                vmax = fixed_vmax
+            else:
+                vmax = nc[5]
+                if vmax is None:  # constant on a lane; a changed speed factor drops the entry
+                    vmax = vehicle.getAllowedSpeed(vid)
+                    next_cache[vid] = nc = nc[:5] + (vmax,)
             if vmax <= 0.0:
-                self._release(vehicle, vid)
+                if vid in controlled:
+                    self._release(vehicle, vid)
                 continue
             key = (tls, idx)
-            link_tl = links.get(key)
-            if link_tl is None:
-                link_tl = links[key] = tl.links[idx].tolist()
-            v = max(0.0, v)
-            dist = max(0.0, float(dist))
-            vlow = min(v_min, vmax)
+            link = links.get(key)
+            if link is None:
+                link = links[key] = (tl.links[idx].tolist(), self._link_lane(tls, idx, tl) if use_queue else None)
+            link_tl = link[0]
+            v = get_speed(vid)
+            if v < 0.0:
+                v = 0.0
+            if dist < 0.0:
+                dist = 0.0
+            vlow = v_min if v_min < vmax else vmax
             if use_paper and not speed_up:
                 target = advisory_unchecked(v, dist, link_tl, v_min=vlow, v_max=vmax, a_max=a_max, horizon=horizon)
             else:
                 ahead = halting = 0
-                if use_queue:
-                    lane = self._link_lane(tls, idx, tl)
-                    if lane is not None:
-                        info = lanes_now.get(lane)
-                        if info is None:
-                            info = lanes_now[lane] = (
-                                conn.lane.getLastStepVehicleIDs(lane),
-                                conn.lane.getLastStepHaltingNumber(lane),
-                            )
-                        ids, halting = info
-                        if res[tc.VAR_LANE_ID] == lane:
-                            # SUMO lists a lane's vehicles from its start to its end
-                            try:
-                                ahead = len(ids) - 1 - ids.index(vid)
-                            except ValueError:
-                                ahead = 0
-                        else:
-                            ahead = len(ids)
-                        halting = min(halting, ahead)
+                lane = link[1]
+                if lane is not None:
+                    info = lanes_now.get(lane)
+                    if info is None:
+                        info = lanes_now[lane] = (
+                            conn.lane.getLastStepVehicleIDs(lane),
+                            conn.lane.getLastStepHaltingNumber(lane),
+                        )
+                    ids, halting = info
+                    if lane_id == lane:
+                        # SUMO lists a lane's vehicles from its start to its end
+                        try:
+                            ahead = len(ids) - 1 - ids.index(vid)
+                        except ValueError:
+                            ahead = 0
+                    else:
+                        ahead = len(ids)
+                    if halting > ahead:
+                        halting = ahead
                 passable = link_tl
-                if use_queue and (ahead or halting):
+                if ahead or halting:
                     pkey = (tls, idx, ahead, halting)
                     passable = passables.get(pkey)
                     if passable is None:
@@ -309,9 +365,10 @@ class GlosaFleet:
                             link_tl, ahead, halting, QUEUE_HEADWAY_S, QUEUE_STARTUP_S
                         )
                 if speed_up:
-                    if vid in self._boosted:
+                    if vid in boosted:
                         if passable and passable[0] == 1:
-                            self._release(vehicle, vid)
+                            if vid in controlled:
+                                self._release(vehicle, vid)
                             continue  # keep the raised speed factor through this green
                         self._unboost(vehicle, vid)
                     elif passable and passable[0] == 1:
@@ -321,37 +378,36 @@ class GlosaFleet:
                         if sf < MAX_SPEED_FACTOR and catches_green_faster(
                             v, dist, passable, v_max=vmax, v_fast=vmax * MAX_SPEED_FACTOR / sf, a_max=a_max
                         ):
-                            self._release(vehicle, vid)
+                            if vid in controlled:
+                                self._release(vehicle, vid)
                             vehicle.setSpeedFactor(vid, MAX_SPEED_FACTOR)
-                            self._boosted[vid] = (tls, sf)
+                            self._forget_allowed_speed(vid)
+                            boosted[vid] = (tls, sf)
                             self.stats["sped_up"] += 1
                             continue
-                target = queue_aware_advisory(
-                    v,
-                    dist,
-                    passable,
-                    v_min=vlow,
-                    v_max=vmax,
-                    a_max=a_max,
-                    horizon=horizon,
-                    queue_ahead=ahead,
-                    queue_halting=halting,
-                    **flags,  # queue=False: ``passable`` already holds the queue
-                )
-            old = self._controlled.get(vid)
+                # ``passable`` already holds the queue
+                target = queue_aware_target(v, dist, passable, vlow, vmax, a_max, horizon, *flags)
+            old = controlled.get(vid)
             if target >= vmax - 1e-6 or (old is None and target >= vmax - hyst):
-                self._release(vehicle, vid)
+                if old is not None:
+                    self._release(vehicle, vid)
                 continue
-            cmd = max(target, v - decel)
+            cmd = target if target > v - decel else v - decel
+            advised += 1
             if old is not None and abs(cmd - old) < hyst:
-                self.stats["advised_vehicle_s"] += 1
                 continue  # SUMO keeps the last setSpeed
             vehicle.setSpeed(vid, cmd)
-            self._controlled[vid] = cmd
-            self.stats["advised_vehicle_s"] += 1
+            controlled[vid] = cmd
+        self.stats["advised_vehicle_s"] += advised
+
+    def _forget_allowed_speed(self, vid: str) -> None:
+        nc = self._next.get(vid)
+        if nc is not None and nc[5] is not None:
+            self._next[vid] = nc[:5] + (None,)
 
     def _unboost(self, vehicle, vid: str) -> None:
         _tls, sf = self._boosted.pop(vid)
+        self._forget_allowed_speed(vid)
         try:
             vehicle.setSpeedFactor(vid, sf)
         except Exception:  # the vehicle left in this very second

@@ -36,6 +36,7 @@ __all__ = [
     "QUEUE_HEADWAY_S",
     "QUEUE_STARTUP_S",
     "queue_aware_advisory",
+    "queue_aware_target",
     "passable_timeline",
     "catches_green_faster",
     "full_speed_cruise",
@@ -169,8 +170,35 @@ def queue_aware_advisory(
     """
     if not (earliest_arrival or release_on_green or queue or full_speed_arrival or known_green or feasible_only):
         return advisory_unchecked(speed, distance, timeline, v_min=v_min, v_max=v_max, a_max=a_max, horizon=horizon)
-    v, d = speed, distance
-    tl = passable_timeline(timeline, queue_ahead, queue_halting, headway_s, startup_s) if queue else list(timeline)
+    if queue:
+        tl = passable_timeline(list(timeline), queue_ahead, queue_halting, headway_s, startup_s)
+    else:
+        tl = timeline if isinstance(timeline, list) else list(timeline)
+    return queue_aware_target(
+        speed, distance, tl, v_min, v_max, a_max, horizon,
+        earliest_arrival, release_on_green, full_speed_arrival, known_green, feasible_only,
+    )  # fmt: skip
+
+
+def queue_aware_target(
+    v: float,
+    d: float,
+    tl: list,
+    v_min: float,
+    v_max: float,
+    a_max: float,
+    horizon: float,
+    earliest_arrival: bool,
+    release_on_green: bool,
+    full_speed_arrival: bool,
+    known_green: bool,
+    feasible_only: bool,
+) -> float:
+    """:func:`queue_aware_advisory` on a timeline that already holds the queue (a list from
+    :func:`passable_timeline`, or the link's own when nothing is queued ahead), with
+    positional arguments: the fleet's per-vehicle call. Same units and result."""
+    if not (earliest_arrival or release_on_green or full_speed_arrival or known_green or feasible_only):
+        return advisory_unchecked(v, d, tl, v_min=v_min, v_max=v_max, a_max=a_max, horizon=horizon)
     T = len(tl)
     if v < STOPPED_SPEED:
         return v_max
