@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from forl_ma.glosa.advisory import advisory_unchecked
+from forl_ma.glosa.advisory import STOPPED_SPEED, advisory_unchecked
 from forl_ma.glosa.config import GlosaConfig
 from forl_ma.glosa.publishers import SumoProgramPlan
 from forl_ma.glosa.queue_advisory import (
@@ -98,7 +98,6 @@ class GlosaFleet:
         self._exact_prev = {tls: ts.yellow_time + ts.all_red_time <= ts.delta_t for tls, ts in self.signals.items()}
         if self.views:
             channel.subscribe(receiver, senders=list(self.views))
-        self._light_set = frozenset(self.lights)
         self._components = config.components
         self._flags = {name: name in self._components for name in ADVISORY_FLAGS}
         self._paper = not any(self._flags.values())
@@ -106,6 +105,8 @@ class GlosaFleet:
         #: the flags of queue_advisory.queue_aware_target, in its order
         target_flags = ("earliest_arrival", "release_on_green", "full_speed_arrival", "known_green", "feasible_only")
         self._target_flags = tuple(self._flags[n] for n in target_flags)
+        self._use_queue = "queue" in self._components
+        self._advised_edges: frozenset[str] | None = None  # edges whose lanes lead into advised lights
         self._lane_length: dict[str, float] = {}  # lane → length [m] (the network is static)
         self._conn = None
         self.reset(0)
@@ -124,6 +125,7 @@ class GlosaFleet:
         self._boosted: dict[str, tuple[str, float]] = {}  # vehicle id → (light, original speed factor)
         self._speed_factor: dict[str, float] = {}  # vehicle id → its own speed factor (read once)
         self._next: dict[str, tuple] = {}  # vehicle id → its next light on its lane (_next_light)
+        self._links: dict[tuple[str, int], _Link] = {}  # (tls, tlsIndex) → its per-second timelines
         self._green_hist: dict[str, dict[float, int]] = {tls: {} for tls in self.views}
         self._wrong: dict[str, Any] = {}  # tls → message found wrong (on_wrong="release")
         self._prev_now: dict[str, tuple[float, np.ndarray]] = {}  # tls → (time, links[:, 0])
@@ -205,24 +207,46 @@ class GlosaFleet:
                 pass
             self.stats["released"] += 1
 
-    def _next_light(self, vehicle, vid: str, lane: str) -> tuple:
+    def _next_light(self, vehicle, vid: str, lane: str) -> list:
         """The vehicle's next light seen from its lane, read from SUMO once per lane (SUMO's
         ``getNextTLS`` follows the vehicle's best lanes, which change only with its lane):
-        ``(lane, tls, link index, lane length or None, distance [m], allowed speed or
-        None)``; ``tls`` None when no light lies ahead. A lane length means the light's link
-        leaves this very lane, so the distance to its stop line is exactly ``length −
-        position``, the same float ``getNextTLS`` computes; None means the light is further
-        on and its distance is read from SUMO each second. The allowed speed [m/s] is filled
-        in when first needed."""
+        ``[lane, tls, link index, lane length or None, distance [m], allowed speed or None,
+        _Link or None]``; ``tls`` None when no light lies ahead. A lane length means the
+        light's link leaves this very lane, so the distance to its stop line is exactly
+        ``length − position``, the same float ``getNextTLS`` computes; None means the light
+        is further on and its distance is read from SUMO each second. The allowed speed
+        [m/s] and the link are filled in when first needed."""
         nxt = vehicle.getNextTLS(vid)
         if not nxt:
-            return (lane, None, -1, None, 0.0, None)
+            return [lane, None, -1, None, 0.0, None, None]
         tls, idx, dist, _state = nxt[0]
+        if not lane:  # not on a lane now (e.g. teleporting): read again next second
+            return [lane, tls, int(idx), None, dist, None, None]
         length = self._lane_length.get(lane)
         if length is None:
             length = self._lane_length[lane] = self._conn.lane.getLength(lane)
         exact = dist == length - vehicle.getLanePosition(vid)
-        return (lane, tls, int(idx), length if exact else None, dist, None)
+        return [lane, tls, int(idx), length if exact else None, dist, None, None]
+
+    def _advised_ahead(self, vehicle, vid: str) -> bool:
+        """Whether an edge leading into an advised light lies ahead on the vehicle's route
+        (after the edge it is on or has just left). A vehicle without one is dropped from the
+        fleet's loop: nothing could be advised to it any more (unless it is rerouted)."""
+        edges = self._advised_edges
+        if edges is None:
+            edges = self._advised_edges = frozenset(
+                lane.rsplit("_", 1)[0] for tls in self.lights for lane in (self.signals[tls].link_lanes or ()) if lane
+            )
+        route = vehicle.getRoute(vid)
+        return any(e in edges for e in route[vehicle.getRouteIndex(vid) + 1 :])
+
+    def _link(self, tls: str, idx: int, tl: SpatTimeline) -> _Link:
+        lk = self._links.get((tls, idx))
+        if lk is None:
+            lanes = tl.link_lanes if tl.link_lanes is not None else self.signals[tls].link_lanes
+            lane = lanes[idx] if lanes is not None and idx < len(lanes) else None
+            lk = self._links[(tls, idx)] = _Link(idx, lane if self._use_queue else None)
+        return lk
 
     def step(self, env) -> None:
         """Advise equipped vehicles at the env's current second (the env's step listener)."""
@@ -249,6 +273,12 @@ class GlosaFleet:
         if not self._active:
             return
         timelines = self._timelines(conn, now)
+        # light → (timeline, links, second of its cyclic plan or None), lights with one only
+        lights_now: dict[str, tuple] = {}
+        for tls, tl in timelines.items():
+            if tl is not None and tl.horizon > 0:
+                plan = self.plans.get(tls)
+                lights_now[tls] = (tl, tl.n_links, plan.cycle_second if plan is not None else None)
         rng_m = math.inf if cfg.range_m is None else cfg.range_m
         v_min, a_max, horizon, decel = cfg.v_min, cfg.a_max, cfg.horizon_s, cfg.decel_s2
         comp = self._components
@@ -256,24 +286,21 @@ class GlosaFleet:
         flags = self._target_flags
         clear_m = cfg.insertion_clear_m if "approach_range" in comp else None
         hyst = cfg.hysteresis_mps if "hysteresis" in comp else 0.0
-        use_queue = "queue" in comp
         speed_up = "speed_up" in comp
-        passables: dict[tuple, list] = {}  # (tls, link, ahead, halting) → passable seconds
+        paper_path = use_paper and not speed_up
         lanes_now: dict[str, tuple] = {}  # lane → (vehicle ids, halting), once per second
-        links: dict[tuple[str, int], list] = {}  # (tls, link) → timeline as a list, once per second
         first_seen = self._first_seen
         controlled, boosted = self._controlled, self._boosted
         get_lane, get_pos, get_speed = vehicle.getLaneID, vehicle.getLanePosition, vehicle.getSpeed
-        light_set = self._light_set
         fixed_vmax = float(cfg.v_max) if cfg.v_max is not None else None
         advised = 0
+        done: list[str] = []  # vehicles that will meet no advised light any more
         for vid in self._active:
             lane_id = get_lane(vid)
             nc = next_cache.get(vid)
             if nc is None or nc[0] != lane_id or not lane_id:
                 nc = self._next_light(vehicle, vid, lane_id)
-                if lane_id:
-                    next_cache[vid] = nc
+                next_cache[vid] = nc
                 dist = nc[4]
             elif nc[1] is None:
                 dist = 0.0
@@ -282,8 +309,7 @@ class GlosaFleet:
             else:  # the light lies beyond this lane: SUMO's distance, exactly
                 nxt = vehicle.getNextTLS(vid)
                 if not nxt:
-                    nc = (lane_id, None, -1, None, 0.0, None)
-                    next_cache[vid] = nc
+                    nc = next_cache[vid] = [lane_id, None, -1, None, 0.0, None, None]
                 else:
                     dist = nxt[0][2]
             tls = nc[1]
@@ -292,8 +318,9 @@ class GlosaFleet:
                     self._release(vehicle, vid)
                 if vid in boosted:
                     self._unboost(vehicle, vid)
+                if lane_id and not self._advised_ahead(vehicle, vid):
+                    done.append(vid)  # past the last advised light of its route
                 continue
-            idx = nc[2]
             if clear_m is not None:
                 seen = first_seen.get(vid)
                 if seen is None or seen[0] != tls:
@@ -306,8 +333,9 @@ class GlosaFleet:
                 boost = boosted.get(vid)
                 if boost is not None and boost[0] != tls:  # passed the light it was sped up for
                     self._unboost(vehicle, vid)
-            tl = timelines.get(tls) if tls in light_set else None
-            if tl is None or dist > rng_m or tl.horizon == 0 or idx >= tl.n_links:
+            light = lights_now.get(tls)
+            idx = nc[2]
+            if light is None or dist > rng_m or idx >= light[1]:
                 if vid in controlled:
                     self._release(vehicle, vid)
                 continue
@@ -315,29 +343,36 @@ class GlosaFleet:
                 vmax = fixed_vmax
             else:
                 vmax = nc[5]
-                if vmax is None:  # constant on a lane; a changed speed factor drops the entry
-                    vmax = vehicle.getAllowedSpeed(vid)
-                    next_cache[vid] = nc = nc[:5] + (vmax,)
+                if vmax is None:  # constant on a lane; a changed speed factor drops it
+                    vmax = nc[5] = vehicle.getAllowedSpeed(vid)
             if vmax <= 0.0:
                 if vid in controlled:
                     self._release(vehicle, vid)
                 continue
-            key = (tls, idx)
-            link = links.get(key)
-            if link is None:
-                link = links[key] = (tl.links[idx].tolist(), self._link_lane(tls, idx, tl) if use_queue else None)
-            link_tl = link[0]
+            lk = nc[6]
+            if lk is None:
+                lk = nc[6] = self._link(tls, idx, light[0])
+            if lk.now != now:
+                lk.refresh(light, now)
+            link_tl = lk.timeline
             v = get_speed(vid)
+            if v < STOPPED_SPEED and (paper_path or link_tl[0] == 0):
+                # stopped: no advice (both advisories), and no speed-up while red shows
+                if vid in boosted:
+                    self._unboost(vehicle, vid)
+                if vid in controlled:
+                    self._release(vehicle, vid)
+                continue
             if v < 0.0:
                 v = 0.0
             if dist < 0.0:
                 dist = 0.0
             vlow = v_min if v_min < vmax else vmax
-            if use_paper and not speed_up:
+            if paper_path:
                 target = advisory_unchecked(v, dist, link_tl, v_min=vlow, v_max=vmax, a_max=a_max, horizon=horizon)
             else:
                 ahead = halting = 0
-                lane = link[1]
+                lane = lk.lane
                 if lane is not None:
                     info = lanes_now.get(lane)
                     if info is None:
@@ -358,20 +393,20 @@ class GlosaFleet:
                         halting = ahead
                 passable = link_tl
                 if ahead or halting:
-                    pkey = (tls, idx, ahead, halting)
-                    passable = passables.get(pkey)
+                    pkey = (ahead << 20) | halting
+                    passable = lk.passables.get(pkey)
                     if passable is None:
-                        passable = passables[pkey] = passable_timeline(
+                        passable = lk.passables[pkey] = passable_timeline(
                             link_tl, ahead, halting, QUEUE_HEADWAY_S, QUEUE_STARTUP_S
                         )
                 if speed_up:
                     if vid in boosted:
-                        if passable and passable[0] == 1:
+                        if passable[0] == 1:
                             if vid in controlled:
                                 self._release(vehicle, vid)
                             continue  # keep the raised speed factor through this green
                         self._unboost(vehicle, vid)
-                    elif passable and passable[0] == 1:
+                    elif passable[0] == 1:
                         sf = self._speed_factor.get(vid)
                         if sf is None:
                             sf = self._speed_factor[vid] = vehicle.getSpeedFactor(vid)
@@ -381,7 +416,7 @@ class GlosaFleet:
                             if vid in controlled:
                                 self._release(vehicle, vid)
                             vehicle.setSpeedFactor(vid, MAX_SPEED_FACTOR)
-                            self._forget_allowed_speed(vid)
+                            nc[5] = None  # the allowed speed changes with the speed factor
                             boosted[vid] = (tls, sf)
                             self.stats["sped_up"] += 1
                             continue
@@ -399,20 +434,45 @@ class GlosaFleet:
             vehicle.setSpeed(vid, cmd)
             controlled[vid] = cmd
         self.stats["advised_vehicle_s"] += advised
-
-    def _forget_allowed_speed(self, vid: str) -> None:
-        nc = self._next.get(vid)
-        if nc is not None and nc[5] is not None:
-            self._next[vid] = nc[:5] + (None,)
+        for vid in done:
+            del self._active[vid]
+            next_cache.pop(vid, None)
 
     def _unboost(self, vehicle, vid: str) -> None:
         _tls, sf = self._boosted.pop(vid)
-        self._forget_allowed_speed(vid)
+        nc = self._next.get(vid)
+        if nc is not None:
+            nc[5] = None  # the allowed speed changes with the speed factor
         try:
             vehicle.setSpeedFactor(vid, sf)
         except Exception:  # the vehicle left in this very second
             pass
 
-    def _link_lane(self, tls: str, idx: int, tl: SpatTimeline) -> str | None:
-        lanes = tl.link_lanes if tl.link_lanes is not None else self.signals[tls].link_lanes
-        return lanes[idx] if lanes is not None and idx < len(lanes) else None
+
+class _Link:
+    """One signal link (light, tlsIndex) seen by the fleet: its timeline for the current
+    second as a list, and the passable timelines computed from it per queue (ahead, halting).
+    For a light running a cyclic plan, both are kept per second of the cycle (the same second
+    of every cycle has the same timeline)."""
+
+    __slots__ = ("idx", "lane", "now", "timeline", "passables", "by_cycle")
+
+    def __init__(self, idx: int, lane: str | None):
+        self.idx, self.lane = idx, lane  # lane: the link's incoming lane (for the queue) or None
+        self.now = math.nan
+        self.timeline: list = []
+        self.passables: dict[int, list] = {}
+        self.by_cycle: dict[int, tuple[list, dict[int, list]]] = {}
+
+    def refresh(self, light: tuple, now: float) -> None:
+        """Take the light's timeline of second ``now``: ``light`` = (SpatTimeline, links,
+        second of the cycle or None)."""
+        tl, _n, cyc = light
+        if cyc is None:
+            self.timeline, self.passables = tl.links[self.idx].tolist(), {}
+        else:
+            entry = self.by_cycle.get(cyc)
+            if entry is None:
+                entry = self.by_cycle[cyc] = (tl.links[self.idx].tolist(), {})
+            self.timeline, self.passables = entry
+        self.now = now

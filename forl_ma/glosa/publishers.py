@@ -188,6 +188,9 @@ class SumoProgramPlan:
         self._phases: list[tuple[str, float]] | None = None
         self._offset = 0.0
         self._cache: tuple[float, SpatTimeline] | None = None
+        #: second of the cycle [s] of the last timeline when it was cut from the cyclic
+        #: window (the same second of every cycle gives the same timeline), else None
+        self.cycle_second: int | None = None
 
     def _read_static(self, conn, now: float) -> None:
         tl = conn.trafficlight
@@ -218,11 +221,14 @@ class SumoProgramPlan:
             if k is not None and abs(k - round(k)) < 1e-9:
                 k = int(round(k)) % int(self._cycle)
                 out = SpatTimeline(now, self._window[:, k : k + self.seconds], self.link_lanes)
+                self.cycle_second = k
             else:
+                self.cycle_second = None
                 out = program_timeline(
                     self._phases, now=now, seconds=self.seconds, offset=self._offset, link_lanes=self.link_lanes
                 )
         else:
+            self.cycle_second = None
             tl = conn.trafficlight
             remaining = max(0.0, float(tl.getNextSwitch(self.tls_id)) - now)
             state = tl.getRedYellowGreenState(self.tls_id)
