@@ -85,10 +85,10 @@ def light_ids(env_name: str, kwargs: dict) -> list[str]:
 
 
 def episode(
-    net: str, base: dict, mode: str, penetration: float, seed: int, seconds: int, advisory=None, range_m=None
+    net: str, base: dict, mode: str, penetration: float, seed: int, seconds: int, **overrides
 ) -> dict:
-    """One episode; returns its metrics row. ``advisory`` / ``range_m``: for mode ``default``,
-    another advisory (a variant name or a list of components) or a fixed range [m] (ablations)."""
+    """One episode; returns its metrics row. ``overrides``: for mode ``default``, other
+    :class:`~forl_ma.glosa.GlosaConfig` fields (``advisory``, ``insertion_clear_m``, ...: ablations)."""
     kw = {k: v for k, v in base.items() if k != "env"}
     env_name = base.get("env", "tsc_v0")
     kw.update(episode_seconds=seconds, emissions_device=True, seed=seed)
@@ -106,11 +106,7 @@ def episode(
     elif mode == "paper":
         glosa = dict(advisory="paper", range_m=PAPER_RANGE_M, v_min=V_MIN, penetration=penetration, seed=seed)
     elif mode == "default":
-        glosa = dict(penetration=penetration, seed=seed)
-        if advisory is not None:
-            glosa["advisory"] = advisory
-        if range_m is not None:
-            glosa["range_m"] = range_m
+        glosa = dict(penetration=penetration, seed=seed, **overrides)
     env = build_env(EnvSpec(env_name, kwargs=kw, glosa=glosa))
     raw = env.unwrapped
     try:

@@ -29,8 +29,26 @@ __all__ = ["GlosaConfig", "PUBLISHER_KINDS", "ON_WRONG", "ADVISORY_COMPONENTS", 
 #:   v_max − ``hysteresis_mps`` (no flicker between advice and release);
 #: - ``"speed_up"``: a vehicle that misses the green showing now at its allowed speed but
 #:   catches it with speed factor 1.1 gets that factor until it passes the light (SUMO's
-#:   ``device.glosa.max-speedfactor``).
-ADVISORY_COMPONENTS = ADVISORY_FLAGS + ("approach_range", "hysteresis", "speed_up")
+#:   ``device.glosa.max-speedfactor``);
+#: - ``"free_discharge"``: no advice to a vehicle on the link's lane while the link is green
+#:   and vehicles ahead of it are still halting (a queue discharging: capping its speed
+#:   would only slow the discharge; with ``"queue"``);
+#: - ``"halting_ahead"``: with ``"queue"``, the halting vehicles that delay the green showing
+#:   now are those *ahead* of the vehicle on its lane (SUMO's lane count also holds the
+#:   ones behind it, which made a vehicle behind a discharging queue wait for vehicles
+#:   queued behind it).
+#: - ``"green_no_slow"``: while the vehicle's link shows green, no advice to slow down if its
+#:   earliest arrival (at ``a_max``) is at most ``fleet.GREEN_TOLERANCE_S`` (2 s) after the
+#:   green ends: such a vehicle often still passes (faster than ``a_max``, or on the yellow),
+#:   and slowing it to v_min made it stop at the red.
+ADVISORY_COMPONENTS = ADVISORY_FLAGS + (
+    "approach_range",
+    "hysteresis",
+    "speed_up",
+    "free_discharge",
+    "halting_ahead",
+    "green_no_slow",
+)
 #: Named variants: ``"paper"`` is Algorithm 1 as published (paper appendix A.2.1);
 #: ``"queue_aware"`` has the components that helped when measured alone and together
 #: (``docs/glosa.md``); ``full_speed_arrival``, ``feasible_only`` and ``hysteresis`` did not

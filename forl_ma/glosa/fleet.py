@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from forl_ma.glosa.advisory import STOPPED_SPEED, advisory_unchecked
+from forl_ma.glosa.advisory import STOPPED_SPEED, advisory_unchecked, min_arrival_time
 from forl_ma.glosa.config import GlosaConfig
 from forl_ma.glosa.publishers import SumoProgramPlan
 from forl_ma.glosa.queue_advisory import (
@@ -62,6 +62,9 @@ RECEIVER_ID = "glosa_fleet"
 #: with the ``"speed_up"`` component: the speed factor a vehicle gets to catch the green
 #: showing now (SUMO's ``device.glosa.max-speedfactor`` default)
 MAX_SPEED_FACTOR = 1.1
+#: with ``"green_no_slow"``: a vehicle whose earliest arrival is at most this long [s] after
+#: the end of the green showing now is not slowed (it may still pass on the yellow)
+GREEN_TOLERANCE_S = 2.0
 
 
 class GlosaFleet:
@@ -288,7 +291,10 @@ class GlosaFleet:
         hyst = cfg.hysteresis_mps if "hysteresis" in comp else 0.0
         speed_up = "speed_up" in comp
         paper_path = use_paper and not speed_up
-        lanes_now: dict[str, tuple] = {}  # lane → (vehicle ids, halting), once per second
+        free_discharge = "free_discharge" in comp
+        halting_ahead = "halting_ahead" in comp
+        green_no_slow = "green_no_slow" in comp
+        lanes_now: dict[str, list] = {}  # lane → [vehicle ids, halting, _halting_after], once per second
         first_seen = self._first_seen
         controlled, boosted = self._controlled, self._boosted
         get_lane, get_pos, get_speed = vehicle.getLaneID, vehicle.getLanePosition, vehicle.getSpeed
@@ -376,21 +382,32 @@ class GlosaFleet:
                 if lane is not None:
                     info = lanes_now.get(lane)
                     if info is None:
-                        info = lanes_now[lane] = (
+                        info = lanes_now[lane] = [
                             conn.lane.getLastStepVehicleIDs(lane),
                             conn.lane.getLastStepHaltingNumber(lane),
-                        )
-                    ids, halting = info
+                            None,
+                        ]
+                    ids, halting = info[0], info[1]
                     if lane_id == lane:
                         # SUMO lists a lane's vehicles from its start to its end
                         try:
-                            ahead = len(ids) - 1 - ids.index(vid)
+                            pos = ids.index(vid)
                         except ValueError:
-                            ahead = 0
+                            pos = len(ids) - 1
+                        ahead = len(ids) - 1 - pos
+                        if halting_ahead and halting:
+                            after = info[2]
+                            if after is None:
+                                after = info[2] = _halting_after(vehicle, ids)
+                            halting = after[pos]
                     else:
                         ahead = len(ids)
                     if halting > ahead:
                         halting = ahead
+                    if free_discharge and halting and link_tl[0] == 1 and lane_id == lane:
+                        if vid in controlled:  # in a discharging queue: car-following decides
+                            self._release(vehicle, vid)
+                        continue
                 passable = link_tl
                 if ahead or halting:
                     pkey = (ahead << 20) | halting
@@ -422,6 +439,13 @@ class GlosaFleet:
                             continue
                 # ``passable`` already holds the queue
                 target = queue_aware_target(v, dist, passable, vlow, vmax, a_max, horizon, *flags)
+                if green_no_slow and target < vmax and link_tl[0] == 1:
+                    try:
+                        end = link_tl.index(0)
+                    except ValueError:
+                        end = len(link_tl)
+                    if min_arrival_time(v, dist, vmax, a_max) < end + GREEN_TOLERANCE_S:
+                        target = vmax  # it nearly makes the green showing now: let it try
             old = controlled.get(vid)
             if target >= vmax - 1e-6 or (old is None and target >= vmax - hyst):
                 if old is not None:
@@ -447,6 +471,19 @@ class GlosaFleet:
             vehicle.setSpeedFactor(vid, sf)
         except Exception:  # the vehicle left in this very second
             pass
+
+
+def _halting_after(vehicle, ids) -> list[int]:
+    """``out[i]``: how many of ``ids[i + 1:]`` (the vehicles ahead of ``ids[i]`` on a lane,
+    SUMO's order from the lane's start to its end) halt now (speed < 0.1 m/s, SUMO's
+    halting threshold)."""
+    out = [0] * len(ids)
+    n = 0
+    for i in range(len(ids) - 1, -1, -1):
+        out[i] = n
+        if vehicle.getSpeed(ids[i]) < STOPPED_SPEED:
+            n += 1
+    return out
 
 
 class _Link:

@@ -70,12 +70,14 @@ def plot_time_space(
     t_window: tuple[float, float] | None = None,
     title: str = "",
     signal_link: int | None = None,
+    highlight=(),
 ) -> str:
     """One panel per recorder: distance to the stop line [m] over time [s] of the vehicles
     heading for ``link_index`` (an int, or a collection such as every link of one approach),
     points coloured by speed [m/s] (equipped vehicles ``o``, unequipped ``x``), and the state
     of ``signal_link`` (default: ``link_index`` or its first entry) drawn at distance 0
-    (green / red, yellow as orange).
+    (green / red, yellow as orange). ``highlight``: vehicle ids drawn as numbered coloured
+    lines in every panel (the same vehicles under each contender).
 
     Writes ``path`` (PNG, atomically: :func:`forl_ma.utils.io.write_figure_atomic`) and returns it.
     """
@@ -101,6 +103,12 @@ def plot_time_space(
             for mask, marker in ((eq, "o"), (~eq, "x")):
                 if mask.any():
                     sc = ax.scatter(t[mask], d[mask], c=v[mask], cmap="viridis", vmin=0, vmax=14, s=4, marker=marker)
+        for k, vid in enumerate(highlight):
+            pts = [(r[0], r[3]) for r in rows if r[1] == vid]
+            if pts:
+                colour = ("red", "magenta", "darkorange")[k % 3]
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], color=colour, lw=1.6)
+                ax.annotate(str(k + 1), pts[0], fontsize=8, color=colour, xytext=(-8, 2), textcoords="offset points")
         colours = {"G": "green", "g": "green", "y": "orange", "r": "red", "u": "orange", "s": "red"}
         for t_end, state in rec.states:
             if t_window is not None and not (t_window[0] <= t_end <= t_window[1]):
