@@ -127,7 +127,7 @@ class GlosaFleet:
         self._first_seen: dict[str, tuple[str, float]] = {}  # vehicle id → (light, distance [m]) first seen
         self._boosted: dict[str, tuple[str, float]] = {}  # vehicle id → (light, original speed factor)
         self._speed_factor: dict[str, float] = {}  # vehicle id → its own speed factor (read once)
-        self._next: dict[str, tuple] = {}  # vehicle id → its next light on its lane (_next_light)
+        self._next: dict[str, list] = {}  # vehicle id → its next light on its lane (_next_light)
         self._links: dict[tuple[str, int], _Link] = {}  # (tls, tlsIndex) → its per-second timelines
         self._green_hist: dict[str, dict[float, int]] = {tls: {} for tls in self.views}
         self._wrong: dict[str, Any] = {}  # tls → message found wrong (on_wrong="release")
@@ -304,12 +304,20 @@ class GlosaFleet:
         for vid in self._active:
             lane_id = get_lane(vid)
             nc = next_cache.get(vid)
+            v: float | None = None  # speed [m/s], read when needed
             if nc is None or nc[0] != lane_id or not lane_id:
                 nc = self._next_light(vehicle, vid, lane_id)
                 next_cache[vid] = nc
                 dist = nc[4]
             elif nc[1] is None:
                 dist = 0.0
+            elif (
+                (v := get_speed(vid)) < STOPPED_SPEED
+                and vid not in controlled
+                and vid not in boosted
+                and (paper_path or _red_now(nc, lights_now, now))
+            ):
+                continue  # stopped, on a lane already seen, nothing to release: no advice
             elif nc[3] is not None:
                 dist = nc[3] - get_pos(vid)
             else:  # the light lies beyond this lane: SUMO's distance, exactly
@@ -361,7 +369,8 @@ class GlosaFleet:
             if lk.now != now:
                 lk.refresh(light, now)
             link_tl = lk.timeline
-            v = get_speed(vid)
+            if v is None:
+                v = get_speed(vid)
             if v < STOPPED_SPEED and (paper_path or link_tl[0] == 0):
                 # stopped: no advice (both advisories), and no speed-up while red shows
                 if vid in boosted:
@@ -471,6 +480,22 @@ class GlosaFleet:
             vehicle.setSpeedFactor(vid, sf)
         except Exception:  # the vehicle left in this very second
             pass
+
+
+def _red_now(nc: list, lights_now: dict, now: float) -> bool:
+    """Whether nothing can be advised now to a stopped vehicle with next-light entry ``nc``
+    (see ``GlosaFleet._next_light``): its light has no usable timeline now, or its link
+    shows red in the second starting now (no speed-up then). False when its link is not
+    known yet (the fleet then takes the full path)."""
+    light = lights_now.get(nc[1])
+    if light is None or nc[2] >= light[1]:
+        return True
+    lk = nc[6]
+    if lk is None:
+        return False
+    if lk.now != now:
+        lk.refresh(light, now)
+    return lk.timeline[0] == 0
 
 
 def _halting_after(vehicle, ids) -> list[int]:
