@@ -16,7 +16,15 @@ from typing import Any
 from forl_ma.channels import ConfidenceFilter, DeliveryStage, HorizonCap, Latency, Loss
 from forl_ma.glosa.queue_advisory import ADVISORY_FLAGS
 
-__all__ = ["GlosaConfig", "PUBLISHER_KINDS", "ON_WRONG", "ADVISORY_COMPONENTS", "ADVISORY_VARIANTS", "DEFAULT_ADVISORY"]
+__all__ = [
+    "GlosaConfig",
+    "PUBLISHER_KINDS",
+    "ON_WRONG",
+    "ADVISORY_COMPONENTS",
+    "ADVISORY_VARIANTS",
+    "DEFAULT_ADVISORY",
+    "QUEUE_AWARE_V1",
+]
 
 #: The choices an advisory variant is made of: the flags of
 #: :func:`forl_ma.glosa.queue_advisory.queue_aware_advisory` and two of the fleet:
@@ -51,11 +59,14 @@ ADVISORY_COMPONENTS = ADVISORY_FLAGS + (
 )
 #: Named variants: ``"paper"`` is Algorithm 1 as published (paper appendix A.2.1);
 #: ``"queue_aware"`` has the components that helped when measured alone and together
-#: (``docs/glosa.md``); ``full_speed_arrival``, ``feasible_only`` and ``hysteresis`` did not
-#: and stay available for ablations.
+#: (``docs/glosa.md``); ``full_speed_arrival``, ``feasible_only``, ``hysteresis``,
+#: ``free_discharge`` and ``halting_ahead`` did not and stay available for ablations.
+#: ``"queue_aware"`` gained ``green_no_slow`` after the four-net benchmark; its earlier form
+#: is :data:`QUEUE_AWARE_V1` (pass it as ``advisory=list(QUEUE_AWARE_V1)``).
+QUEUE_AWARE_V1 = ("earliest_arrival", "release_on_green", "queue", "known_green", "approach_range", "speed_up")
 ADVISORY_VARIANTS: dict[str, tuple[str, ...]] = {
     "paper": (),
-    "queue_aware": ("earliest_arrival", "release_on_green", "queue", "known_green", "approach_range", "speed_up"),
+    "queue_aware": QUEUE_AWARE_V1 + ("green_no_slow",),
 }
 #: The library's default variant (chosen on the benchmark of ``docs/glosa.md``).
 DEFAULT_ADVISORY = "queue_aware"
