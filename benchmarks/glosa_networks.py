@@ -84,9 +84,7 @@ def light_ids(env_name: str, kwargs: dict) -> list[str]:
         env.close()
 
 
-def episode(
-    net: str, base: dict, mode: str, penetration: float, seed: int, seconds: int, **overrides
-) -> dict:
+def episode(net: str, base: dict, mode: str, penetration: float, seed: int, seconds: int, **overrides) -> dict:
     """One episode; returns its metrics row. ``overrides``: for mode ``default``, other
     :class:`~forl_ma.glosa.GlosaConfig` fields (``advisory``, ``insertion_clear_m``, ...: ablations)."""
     kw = {k: v for k, v in base.items() if k != "env"}
