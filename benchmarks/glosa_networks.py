@@ -84,8 +84,9 @@ def light_ids(env_name: str, kwargs: dict) -> list[str]:
         env.close()
 
 
-def episode(net: str, base: dict, mode: str, penetration: float, seed: int, seconds: int) -> dict:
-    """One episode; returns its metrics row."""
+def episode(net: str, base: dict, mode: str, penetration: float, seed: int, seconds: int, **overrides) -> dict:
+    """One episode; returns its metrics row. ``overrides``: for mode ``default``, other
+    :class:`~forl_ma.glosa.GlosaConfig` fields (``advisory``, ``insertion_clear_m``, ...: ablations)."""
     kw = {k: v for k, v in base.items() if k != "env"}
     env_name = base.get("env", "tsc_v0")
     kw.update(episode_seconds=seconds, emissions_device=True, seed=seed)
@@ -103,7 +104,7 @@ def episode(net: str, base: dict, mode: str, penetration: float, seed: int, seco
     elif mode == "paper":
         glosa = dict(advisory="paper", range_m=PAPER_RANGE_M, v_min=V_MIN, penetration=penetration, seed=seed)
     elif mode == "default":
-        glosa = dict(penetration=penetration, seed=seed)
+        glosa = dict(penetration=penetration, seed=seed, **overrides)
     env = build_env(EnvSpec(env_name, kwargs=kw, glosa=glosa))
     raw = env.unwrapped
     try:

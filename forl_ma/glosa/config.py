@@ -16,7 +16,15 @@ from typing import Any
 from forl_ma.channels import ConfidenceFilter, DeliveryStage, HorizonCap, Latency, Loss
 from forl_ma.glosa.queue_advisory import ADVISORY_FLAGS
 
-__all__ = ["GlosaConfig", "PUBLISHER_KINDS", "ON_WRONG", "ADVISORY_COMPONENTS", "ADVISORY_VARIANTS", "DEFAULT_ADVISORY"]
+__all__ = [
+    "GlosaConfig",
+    "PUBLISHER_KINDS",
+    "ON_WRONG",
+    "ADVISORY_COMPONENTS",
+    "ADVISORY_VARIANTS",
+    "DEFAULT_ADVISORY",
+    "QUEUE_AWARE_V1",
+]
 
 #: The choices an advisory variant is made of: the flags of
 #: :func:`forl_ma.glosa.queue_advisory.queue_aware_advisory` and two of the fleet:
@@ -29,15 +37,36 @@ __all__ = ["GlosaConfig", "PUBLISHER_KINDS", "ON_WRONG", "ADVISORY_COMPONENTS", 
 #:   v_max − ``hysteresis_mps`` (no flicker between advice and release);
 #: - ``"speed_up"``: a vehicle that misses the green showing now at its allowed speed but
 #:   catches it with speed factor 1.1 gets that factor until it passes the light (SUMO's
-#:   ``device.glosa.max-speedfactor``).
-ADVISORY_COMPONENTS = ADVISORY_FLAGS + ("approach_range", "hysteresis", "speed_up")
+#:   ``device.glosa.max-speedfactor``);
+#: - ``"free_discharge"``: no advice to a vehicle on the link's lane while the link is green
+#:   and vehicles ahead of it are still halting (a queue discharging: capping its speed
+#:   would only slow the discharge; with ``"queue"``);
+#: - ``"halting_ahead"``: with ``"queue"``, the halting vehicles that delay the green showing
+#:   now are those *ahead* of the vehicle on its lane (SUMO's lane count also holds the
+#:   ones behind it, which made a vehicle behind a discharging queue wait for vehicles
+#:   queued behind it).
+#: - ``"green_no_slow"``: while the vehicle's link shows green, no advice to slow down if its
+#:   earliest arrival (at ``a_max``) is at most ``fleet.GREEN_TOLERANCE_S`` (2 s) after the
+#:   green ends: such a vehicle often still passes (faster than ``a_max``, or on the yellow),
+#:   and slowing it to v_min made it stop at the red.
+ADVISORY_COMPONENTS = ADVISORY_FLAGS + (
+    "approach_range",
+    "hysteresis",
+    "speed_up",
+    "free_discharge",
+    "halting_ahead",
+    "green_no_slow",
+)
 #: Named variants: ``"paper"`` is Algorithm 1 as published (paper appendix A.2.1);
 #: ``"queue_aware"`` has the components that helped when measured alone and together
-#: (``docs/glosa.md``); ``full_speed_arrival``, ``feasible_only`` and ``hysteresis`` did not
-#: and stay available for ablations.
+#: (``docs/glosa.md``); ``full_speed_arrival``, ``feasible_only``, ``hysteresis``,
+#: ``free_discharge`` and ``halting_ahead`` did not and stay available for ablations.
+#: ``"queue_aware"`` gained ``green_no_slow`` after the four-net benchmark; its earlier form
+#: is :data:`QUEUE_AWARE_V1` (pass it as ``advisory=list(QUEUE_AWARE_V1)``).
+QUEUE_AWARE_V1 = ("earliest_arrival", "release_on_green", "queue", "known_green", "approach_range", "speed_up")
 ADVISORY_VARIANTS: dict[str, tuple[str, ...]] = {
     "paper": (),
-    "queue_aware": ("earliest_arrival", "release_on_green", "queue", "known_green", "approach_range", "speed_up"),
+    "queue_aware": QUEUE_AWARE_V1 + ("green_no_slow",),
 }
 #: The library's default variant (chosen on the benchmark of ``docs/glosa.md``).
 DEFAULT_ADVISORY = "queue_aware"

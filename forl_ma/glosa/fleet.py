@@ -40,9 +40,8 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from traci import constants as tc
 
-from forl_ma.glosa.advisory import advisory_unchecked
+from forl_ma.glosa.advisory import STOPPED_SPEED, advisory_unchecked, min_arrival_time
 from forl_ma.glosa.config import GlosaConfig
 from forl_ma.glosa.publishers import SumoProgramPlan
 from forl_ma.glosa.queue_advisory import (
@@ -51,7 +50,7 @@ from forl_ma.glosa.queue_advisory import (
     QUEUE_STARTUP_S,
     catches_green_faster,
     passable_timeline,
-    queue_aware_advisory,
+    queue_aware_target,
 )
 from forl_ma.glosa.signal_view import SignalView
 from forl_ma.glosa.spat import SignalProgram, SpatTimeline, state_green
@@ -63,8 +62,9 @@ RECEIVER_ID = "glosa_fleet"
 #: with the ``"speed_up"`` component: the speed factor a vehicle gets to catch the green
 #: showing now (SUMO's ``device.glosa.max-speedfactor`` default)
 MAX_SPEED_FACTOR = 1.1
-_VARS = (tc.VAR_SPEED, tc.VAR_ALLOWED_SPEED)
-_QUEUE_VARS = _VARS + (tc.VAR_LANE_ID,)
+#: with ``"green_no_slow"``: a vehicle whose earliest arrival is at most this long [s] after
+#: the end of the green showing now is not slowed (it may still pass on the yellow)
+GREEN_TOLERANCE_S = 2.0
 
 
 class GlosaFleet:
@@ -101,12 +101,17 @@ class GlosaFleet:
         self._exact_prev = {tls: ts.yellow_time + ts.all_red_time <= ts.delta_t for tls, ts in self.signals.items()}
         if self.views:
             channel.subscribe(receiver, senders=list(self.views))
-        self._light_set = frozenset(self.lights)
         self._components = config.components
         self._flags = {name: name in self._components for name in ADVISORY_FLAGS}
         self._paper = not any(self._flags.values())
         self._flags["queue"] = False  # the fleet applies the queue (cached per link and second)
-        self._vars = _QUEUE_VARS if "queue" in self._components else _VARS
+        #: the flags of queue_advisory.queue_aware_target, in its order
+        target_flags = ("earliest_arrival", "release_on_green", "full_speed_arrival", "known_green", "feasible_only")
+        self._target_flags = tuple(self._flags[n] for n in target_flags)
+        self._use_queue = "queue" in self._components
+        self._advised_edges: frozenset[str] | None = None  # edges whose lanes lead into advised lights
+        self._lane_length: dict[str, float] = {}  # lane → length [m] (the network is static)
+        self._conn = None
         self.reset(0)
 
     # ------------------------------------------------------------ episode
@@ -122,6 +127,8 @@ class GlosaFleet:
         self._first_seen: dict[str, tuple[str, float]] = {}  # vehicle id → (light, distance [m]) first seen
         self._boosted: dict[str, tuple[str, float]] = {}  # vehicle id → (light, original speed factor)
         self._speed_factor: dict[str, float] = {}  # vehicle id → its own speed factor (read once)
+        self._next: dict[str, list] = {}  # vehicle id → its next light on its lane (_next_light)
+        self._links: dict[tuple[str, int], _Link] = {}  # (tls, tlsIndex) → its per-second timelines
         self._green_hist: dict[str, dict[float, int]] = {tls: {} for tls in self.views}
         self._wrong: dict[str, Any] = {}  # tls → message found wrong (on_wrong="release")
         self._prev_now: dict[str, tuple[float, np.ndarray]] = {}  # tls → (time, links[:, 0])
@@ -203,16 +210,60 @@ class GlosaFleet:
                 pass
             self.stats["released"] += 1
 
+    def _next_light(self, vehicle, vid: str, lane: str) -> list:
+        """The vehicle's next light seen from its lane, read from SUMO once per lane (SUMO's
+        ``getNextTLS`` follows the vehicle's best lanes, which change only with its lane):
+        ``[lane, tls, link index, lane length or None, distance [m], allowed speed or None,
+        _Link or None]``; ``tls`` None when no light lies ahead. A lane length means the
+        light's link leaves this very lane, so the distance to its stop line is exactly
+        ``length − position``, the same float ``getNextTLS`` computes; None means the light
+        is further on and its distance is read from SUMO each second. The allowed speed
+        [m/s] and the link are filled in when first needed."""
+        nxt = vehicle.getNextTLS(vid)
+        if not nxt:
+            return [lane, None, -1, None, 0.0, None, None]
+        tls, idx, dist, _state = nxt[0]
+        if not lane:  # not on a lane now (e.g. teleporting): read again next second
+            return [lane, tls, int(idx), None, dist, None, None]
+        length = self._lane_length.get(lane)
+        if length is None:
+            length = self._lane_length[lane] = self._conn.lane.getLength(lane)
+        exact = dist == length - vehicle.getLanePosition(vid)
+        return [lane, tls, int(idx), length if exact else None, dist, None, None]
+
+    def _advised_ahead(self, vehicle, vid: str) -> bool:
+        """Whether an edge leading into an advised light lies ahead on the vehicle's route
+        (after the edge it is on or has just left). A vehicle without one is dropped from the
+        fleet's loop: nothing could be advised to it any more (unless it is rerouted)."""
+        edges = self._advised_edges
+        if edges is None:
+            edges = self._advised_edges = frozenset(
+                lane.rsplit("_", 1)[0] for tls in self.lights for lane in (self.signals[tls].link_lanes or ()) if lane
+            )
+        route = vehicle.getRoute(vid)
+        return any(e in edges for e in route[vehicle.getRouteIndex(vid) + 1 :])
+
+    def _link(self, tls: str, idx: int, tl: SpatTimeline) -> _Link:
+        lk = self._links.get((tls, idx))
+        if lk is None:
+            lanes = tl.link_lanes if tl.link_lanes is not None else self.signals[tls].link_lanes
+            lane = lanes[idx] if lanes is not None and idx < len(lanes) else None
+            lk = self._links[(tls, idx)] = _Link(idx, lane if self._use_queue else None)
+        return lk
+
     def step(self, env) -> None:
         """Advise equipped vehicles at the env's current second (the env's step listener)."""
         conn, now = env.conn, float(env.sim_time)
+        self._conn = conn
         vehicle, cfg = conn.vehicle, self.config
+        next_cache = self._next
         for vid in conn.simulation.getArrivedIDList():
             self._active.pop(vid, None)
             self._controlled.pop(vid, None)
             self._first_seen.pop(vid, None)
             self._boosted.pop(vid, None)
             self._speed_factor.pop(vid, None)
+            next_cache.pop(vid, None)
         p = cfg.penetration
         for vid in conn.simulation.getDepartedIDList():
             eq = bool(self._rng.random() < p)
@@ -220,143 +271,270 @@ class GlosaFleet:
             self.stats["departed"] += 1
             if eq:
                 self.stats["equipped"] += 1
-                vehicle.subscribe(vid, self._vars)
                 self._active[vid] = None
         self._note_greens(now)
         if not self._active:
             return
         timelines = self._timelines(conn, now)
-        results = vehicle.getAllSubscriptionResults()
+        # light → (timeline, links, second of its cyclic plan or None), lights with one only
+        lights_now: dict[str, tuple] = {}
+        for tls, tl in timelines.items():
+            if tl is not None and tl.horizon > 0:
+                plan = self.plans.get(tls)
+                lights_now[tls] = (tl, tl.n_links, plan.cycle_second if plan is not None else None)
         rng_m = math.inf if cfg.range_m is None else cfg.range_m
         v_min, a_max, horizon, decel = cfg.v_min, cfg.a_max, cfg.horizon_s, cfg.decel_s2
         comp = self._components
         use_paper = self._paper
-        flags = self._flags
+        flags = self._target_flags
         clear_m = cfg.insertion_clear_m if "approach_range" in comp else None
         hyst = cfg.hysteresis_mps if "hysteresis" in comp else 0.0
-        use_queue = "queue" in comp
         speed_up = "speed_up" in comp
-        passables: dict[tuple, list] = {}  # (tls, link, ahead, halting) → passable seconds
-        lanes_now: dict[str, tuple] = {}  # lane → (vehicle ids, halting), once per second
-        links: dict[tuple[str, int], list] = {}  # (tls, link) → timeline as a list, once per second
+        paper_path = use_paper and not speed_up
+        free_discharge = "free_discharge" in comp
+        halting_ahead = "halting_ahead" in comp
+        green_no_slow = "green_no_slow" in comp
+        lanes_now: dict[str, list] = {}  # lane → [vehicle ids, halting, _halting_after], once per second
         first_seen = self._first_seen
+        controlled, boosted = self._controlled, self._boosted
+        get_lane, get_pos, get_speed = vehicle.getLaneID, vehicle.getLanePosition, vehicle.getSpeed
+        fixed_vmax = float(cfg.v_max) if cfg.v_max is not None else None
+        advised = 0
+        done: list[str] = []  # vehicles that will meet no advised light any more
         for vid in self._active:
-            res = results.get(vid)
-            if res is None:  # teleporting or just gone
-                continue
-            nxt = vehicle.getNextTLS(vid)
-            if not nxt:
-                self._release(vehicle, vid)
-                if vid in self._boosted:
+            lane_id = get_lane(vid)
+            nc = next_cache.get(vid)
+            v: float | None = None  # speed [m/s], read when needed
+            if nc is None or nc[0] != lane_id or not lane_id:
+                nc = self._next_light(vehicle, vid, lane_id)
+                next_cache[vid] = nc
+                dist = nc[4]
+            elif nc[1] is None:
+                dist = 0.0
+            elif (
+                (v := get_speed(vid)) < STOPPED_SPEED
+                and vid not in controlled
+                and vid not in boosted
+                and (paper_path or _red_now(nc, lights_now, now))
+            ):
+                continue  # stopped, on a lane already seen, nothing to release: no advice
+            elif nc[3] is not None:
+                dist = nc[3] - get_pos(vid)
+            else:  # the light lies beyond this lane: SUMO's distance, exactly
+                nxt = vehicle.getNextTLS(vid)
+                if not nxt:
+                    nc = next_cache[vid] = [lane_id, None, -1, None, 0.0, None, None]
+                else:
+                    dist = nxt[0][2]
+            tls = nc[1]
+            if tls is None:
+                if vid in controlled:
+                    self._release(vehicle, vid)
+                if vid in boosted:
                     self._unboost(vehicle, vid)
+                if lane_id and not self._advised_ahead(vehicle, vid):
+                    done.append(vid)  # past the last advised light of its route
                 continue
-            tls, idx, dist, _state = nxt[0]
             if clear_m is not None:
                 seen = first_seen.get(vid)
                 if seen is None or seen[0] != tls:
                     first_seen[vid] = seen = (tls, dist)
                 if dist > seen[1] - clear_m:
-                    self._release(vehicle, vid)
+                    if vid in controlled:
+                        self._release(vehicle, vid)
                     continue
-            boost = self._boosted.get(vid)
-            if boost is not None and boost[0] != tls:  # passed the light it was sped up for
-                self._unboost(vehicle, vid)
-            tl = timelines.get(tls) if tls in self._light_set else None
-            if tl is None or dist > rng_m or tl.horizon == 0 or idx >= tl.n_links:
-                self._release(vehicle, vid)
+            if boosted:
+                boost = boosted.get(vid)
+                if boost is not None and boost[0] != tls:  # passed the light it was sped up for
+                    self._unboost(vehicle, vid)
+            light = lights_now.get(tls)
+            idx = nc[2]
+            if light is None or dist > rng_m or idx >= light[1]:
+                if vid in controlled:
+                    self._release(vehicle, vid)
                 continue
-            v = float(res[tc.VAR_SPEED])
-            vmax = float(cfg.v_max) if cfg.v_max is not None else float(res[tc.VAR_ALLOWED_SPEED])
+            if fixed_vmax is not None:
+                vmax = fixed_vmax
+            else:
+                vmax = nc[5]
+                if vmax is None:  # constant on a lane; a changed speed factor drops it
+                    vmax = nc[5] = vehicle.getAllowedSpeed(vid)
             if vmax <= 0.0:
-                self._release(vehicle, vid)
+                if vid in controlled:
+                    self._release(vehicle, vid)
                 continue
-            key = (tls, idx)
-            link_tl = links.get(key)
-            if link_tl is None:
-                link_tl = links[key] = tl.links[idx].tolist()
-            v = max(0.0, v)
-            dist = max(0.0, float(dist))
-            vlow = min(v_min, vmax)
-            if use_paper and not speed_up:
+            lk = nc[6]
+            if lk is None:
+                lk = nc[6] = self._link(tls, idx, light[0])
+            if lk.now != now:
+                lk.refresh(light, now)
+            link_tl = lk.timeline
+            if v is None:
+                v = get_speed(vid)
+            if v < STOPPED_SPEED and (paper_path or link_tl[0] == 0):
+                # stopped: no advice (both advisories), and no speed-up while red shows
+                if vid in boosted:
+                    self._unboost(vehicle, vid)
+                if vid in controlled:
+                    self._release(vehicle, vid)
+                continue
+            if v < 0.0:
+                v = 0.0
+            if dist < 0.0:
+                dist = 0.0
+            vlow = v_min if v_min < vmax else vmax
+            if paper_path:
                 target = advisory_unchecked(v, dist, link_tl, v_min=vlow, v_max=vmax, a_max=a_max, horizon=horizon)
             else:
                 ahead = halting = 0
-                if use_queue:
-                    lane = self._link_lane(tls, idx, tl)
-                    if lane is not None:
-                        info = lanes_now.get(lane)
-                        if info is None:
-                            info = lanes_now[lane] = (
-                                conn.lane.getLastStepVehicleIDs(lane),
-                                conn.lane.getLastStepHaltingNumber(lane),
-                            )
-                        ids, halting = info
-                        if res[tc.VAR_LANE_ID] == lane:
-                            # SUMO lists a lane's vehicles from its start to its end
-                            try:
-                                ahead = len(ids) - 1 - ids.index(vid)
-                            except ValueError:
-                                ahead = 0
-                        else:
-                            ahead = len(ids)
-                        halting = min(halting, ahead)
+                lane = lk.lane
+                if lane is not None:
+                    info = lanes_now.get(lane)
+                    if info is None:
+                        info = lanes_now[lane] = [
+                            conn.lane.getLastStepVehicleIDs(lane),
+                            conn.lane.getLastStepHaltingNumber(lane),
+                            None,
+                        ]
+                    ids, halting = info[0], info[1]
+                    if lane_id == lane:
+                        # SUMO lists a lane's vehicles from its start to its end
+                        try:
+                            pos = ids.index(vid)
+                        except ValueError:
+                            pos = len(ids) - 1
+                        ahead = len(ids) - 1 - pos
+                        if halting_ahead and halting:
+                            after = info[2]
+                            if after is None:
+                                after = info[2] = _halting_after(vehicle, ids)
+                            halting = after[pos]
+                    else:
+                        ahead = len(ids)
+                    if halting > ahead:
+                        halting = ahead
+                    if free_discharge and halting and link_tl[0] == 1 and lane_id == lane:
+                        if vid in controlled:  # in a discharging queue: car-following decides
+                            self._release(vehicle, vid)
+                        continue
                 passable = link_tl
-                if use_queue and (ahead or halting):
-                    pkey = (tls, idx, ahead, halting)
-                    passable = passables.get(pkey)
+                if ahead or halting:
+                    pkey = (ahead << 20) | halting
+                    passable = lk.passables.get(pkey)
                     if passable is None:
-                        passable = passables[pkey] = passable_timeline(
+                        passable = lk.passables[pkey] = passable_timeline(
                             link_tl, ahead, halting, QUEUE_HEADWAY_S, QUEUE_STARTUP_S
                         )
                 if speed_up:
-                    if vid in self._boosted:
-                        if passable and passable[0] == 1:
-                            self._release(vehicle, vid)
+                    if vid in boosted:
+                        if passable[0] == 1:
+                            if vid in controlled:
+                                self._release(vehicle, vid)
                             continue  # keep the raised speed factor through this green
                         self._unboost(vehicle, vid)
-                    elif passable and passable[0] == 1:
+                    elif passable[0] == 1:
                         sf = self._speed_factor.get(vid)
                         if sf is None:
                             sf = self._speed_factor[vid] = vehicle.getSpeedFactor(vid)
                         if sf < MAX_SPEED_FACTOR and catches_green_faster(
                             v, dist, passable, v_max=vmax, v_fast=vmax * MAX_SPEED_FACTOR / sf, a_max=a_max
                         ):
-                            self._release(vehicle, vid)
+                            if vid in controlled:
+                                self._release(vehicle, vid)
                             vehicle.setSpeedFactor(vid, MAX_SPEED_FACTOR)
-                            self._boosted[vid] = (tls, sf)
+                            nc[5] = None  # the allowed speed changes with the speed factor
+                            boosted[vid] = (tls, sf)
                             self.stats["sped_up"] += 1
                             continue
-                target = queue_aware_advisory(
-                    v,
-                    dist,
-                    passable,
-                    v_min=vlow,
-                    v_max=vmax,
-                    a_max=a_max,
-                    horizon=horizon,
-                    queue_ahead=ahead,
-                    queue_halting=halting,
-                    **flags,  # queue=False: ``passable`` already holds the queue
-                )
-            old = self._controlled.get(vid)
+                # ``passable`` already holds the queue
+                target = queue_aware_target(v, dist, passable, vlow, vmax, a_max, horizon, *flags)
+                if green_no_slow and target < vmax and link_tl[0] == 1:
+                    try:
+                        end = link_tl.index(0)
+                    except ValueError:
+                        end = len(link_tl)
+                    if min_arrival_time(v, dist, vmax, a_max) < end + GREEN_TOLERANCE_S:
+                        target = vmax  # it nearly makes the green showing now: let it try
+            old = controlled.get(vid)
             if target >= vmax - 1e-6 or (old is None and target >= vmax - hyst):
-                self._release(vehicle, vid)
+                if old is not None:
+                    self._release(vehicle, vid)
                 continue
-            cmd = max(target, v - decel)
+            cmd = target if target > v - decel else v - decel
+            advised += 1
             if old is not None and abs(cmd - old) < hyst:
-                self.stats["advised_vehicle_s"] += 1
                 continue  # SUMO keeps the last setSpeed
             vehicle.setSpeed(vid, cmd)
-            self._controlled[vid] = cmd
-            self.stats["advised_vehicle_s"] += 1
+            controlled[vid] = cmd
+        self.stats["advised_vehicle_s"] += advised
+        for vid in done:
+            del self._active[vid]
+            next_cache.pop(vid, None)
 
     def _unboost(self, vehicle, vid: str) -> None:
         _tls, sf = self._boosted.pop(vid)
+        nc = self._next.get(vid)
+        if nc is not None:
+            nc[5] = None  # the allowed speed changes with the speed factor
         try:
             vehicle.setSpeedFactor(vid, sf)
         except Exception:  # the vehicle left in this very second
             pass
 
-    def _link_lane(self, tls: str, idx: int, tl: SpatTimeline) -> str | None:
-        lanes = tl.link_lanes if tl.link_lanes is not None else self.signals[tls].link_lanes
-        return lanes[idx] if lanes is not None and idx < len(lanes) else None
+
+def _red_now(nc: list, lights_now: dict, now: float) -> bool:
+    """Whether nothing can be advised now to a stopped vehicle with next-light entry ``nc``
+    (see ``GlosaFleet._next_light``): its light has no usable timeline now, or its link
+    shows red in the second starting now (no speed-up then). False when its link is not
+    known yet (the fleet then takes the full path)."""
+    light = lights_now.get(nc[1])
+    if light is None or nc[2] >= light[1]:
+        return True
+    lk = nc[6]
+    if lk is None:
+        return False
+    if lk.now != now:
+        lk.refresh(light, now)
+    return lk.timeline[0] == 0
+
+
+def _halting_after(vehicle, ids) -> list[int]:
+    """``out[i]``: how many of ``ids[i + 1:]`` (the vehicles ahead of ``ids[i]`` on a lane,
+    SUMO's order from the lane's start to its end) halt now (speed < 0.1 m/s, SUMO's
+    halting threshold)."""
+    out = [0] * len(ids)
+    n = 0
+    for i in range(len(ids) - 1, -1, -1):
+        out[i] = n
+        if vehicle.getSpeed(ids[i]) < STOPPED_SPEED:
+            n += 1
+    return out
+
+
+class _Link:
+    """One signal link (light, tlsIndex) seen by the fleet: its timeline for the current
+    second as a list, and the passable timelines computed from it per queue (ahead, halting).
+    For a light running a cyclic plan, both are kept per second of the cycle (the same second
+    of every cycle has the same timeline)."""
+
+    __slots__ = ("idx", "lane", "now", "timeline", "passables", "by_cycle")
+
+    def __init__(self, idx: int, lane: str | None):
+        self.idx, self.lane = idx, lane  # lane: the link's incoming lane (for the queue) or None
+        self.now = math.nan
+        self.timeline: list = []
+        self.passables: dict[int, list] = {}
+        self.by_cycle: dict[int, tuple[list, dict[int, list]]] = {}
+
+    def refresh(self, light: tuple, now: float) -> None:
+        """Take the light's timeline of second ``now``: ``light`` = (SpatTimeline, links,
+        second of the cycle or None)."""
+        tl, _n, cyc = light
+        if cyc is None:
+            self.timeline, self.passables = tl.links[self.idx].tolist(), {}
+        else:
+            entry = self.by_cycle.get(cyc)
+            if entry is None:
+                entry = self.by_cycle[cyc] = (tl.links[self.idx].tolist(), {})
+            self.timeline, self.passables = entry
+        self.now = now
