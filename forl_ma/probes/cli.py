@@ -42,7 +42,8 @@ def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
         "targets",
         nargs="+",
         metavar="RUN_OR_CONTROLLER",
-        help="run folder (config.json + checkpoints/), SB3 model .zip (--trust-pickle), or controller:NAME",
+        help="run folder (config.json + checkpoints/), SB3 model .zip or RLlib checkpoint (both --trust-pickle), "
+        "or controller:NAME",
     )
     p.add_argument("--env", default=None, help="env name or import path (needed for model zips and controllers)")
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON object of env options")

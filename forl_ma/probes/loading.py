@@ -10,6 +10,10 @@ Accepted targets:
   or an import path) and ``trust_pickle`` (reading it unpickles it); a MultiDiscrete action
   space (or explicit ``forl`` options) means a FoRL model, whose env gets the forecast spec
   ``ForecastSpec(horizon=len(nvec), **forl)``;
+* an RLlib checkpoint folder saved with :func:`forl_ma.integrations.rllib.save_checkpoint`
+  (needs the ``rllib`` extra and ``trust_pickle``): its RLModule acts through
+  :class:`~forl_ma.integrations.rllib.policy.RLModulePolicy` in the library's own env, rebuilt
+  from the checkpoint's env spec;
 * ``controller:NAME`` (NAME a key of ``forl_ma.envs.tsc.controllers.CONTROLLERS``, e.g.
   ``fixed_time``, ``max_pressure``): one scripted controller per signal of ``env_name``.
 """
@@ -91,6 +95,11 @@ def load_target(
             {"kind": "controller", "controller": kind, "env": spec.label, "env_kwargs": dict(spec.kwargs)},
         )
     path = Path(target)
+    if _is_rllib_checkpoint(path):
+        from forl_ma.integrations.rllib.policy import probe_parts
+
+        env, policies, info = probe_parts(path, env_name, env_kwargs, deterministic, trust_pickle)
+        return ProbeTarget(label or path.name, env, policies, info)
     if path.is_dir():
         config, model = load_run(path, trust_pickle=trust_pickle)
         if env_name is not None and env_name != config.env.label:
@@ -137,5 +146,11 @@ def load_target(
             {"kind": "model", "path": str(path), "env": env_name, "forl": forl},
         )
     raise FileNotFoundError(
-        f"{target!r} is neither a run folder (config.json + checkpoints/), a model .zip, nor controller:NAME"
+        f"{target!r} is neither a run folder (config.json + checkpoints/), a model .zip, an RLlib checkpoint "
+        "nor controller:NAME"
     )
+
+
+def _is_rllib_checkpoint(path: Path) -> bool:
+    """An RLlib algorithm checkpoint folder (checked without importing ray)."""
+    return path.is_dir() and (path / "learner_group" / "learner" / "rl_module").is_dir()
