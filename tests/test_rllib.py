@@ -57,7 +57,7 @@ def test_callback_reports_r_env_r_pred_and_if_of_the_library_infos():
     ids = np.concatenate([np.full(len(e), i) for i, e in enumerate(episodes)])
     assert all(e.is_done and len(e) == 6 for e in episodes)
     for h in (2, 3):  # the offline metric of the probes on the sampled announcements
-        assert metrics["forl/_IF_%d_sum" % h] / metrics["forl/_IF_%d_n" % h] == pytest.approx(
+        assert metrics[f"forl/_IF_{h}_sum"] / metrics[f"forl/_IF_{h}_n"] == pytest.approx(
             internal_forecast(actions, actions[:, 0], ids, h)
         )
     assert metrics["forl/r_env"] == pytest.approx(6.0)  # ToyEnv: reward 1 per step, r_pred not in it
@@ -176,3 +176,18 @@ def test_probe_loads_an_rllib_checkpoint_and_acts_deterministically(tmp_path):
     assert out.probs.shape == (4, 3, 3) and out.probs[:, 0, 1].max() < 1e-6  # masked A_t never chosen
     assert out.hidden is not None and out.hidden.shape[0] == 4
     target.env.step({"d": out.actions[0]})
+
+
+def test_rllib_trains_on_a_sumo_env_with_one_runner_and_masks():
+    spec = EnvSpec(
+        "intersection_v0", kwargs={"episode_seconds": 90, "min_green": 6}, forecast=ForecastSpec(3, 0.1)
+    )  # min_green: masked actions (the env rejects them)
+    config = forl_ppo_config(spec, "rc+lc", num_env_runners=1, seed=0)
+    algo = config.training(train_batch_size_per_learner=60, minibatch_size=30, num_epochs=1).build_algo()
+    try:
+        result = algo.train()
+    finally:
+        algo.stop()
+    runners = result["env_runners"]
+    assert runners["num_episodes"] >= 1 and "forl/IF_3" in runners
+    assert runners["forl/episode/vehicles"] > 0

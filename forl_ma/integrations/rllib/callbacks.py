@@ -10,7 +10,9 @@ the env adapter (:mod:`.env`) folded from the FoRL wrapper's infos with the libr
 * ``forl/IF_h`` (discrete) or ``forl/ERR_h`` (continuous), h = 2..L: the mean window outcome
   over the windows of the episodes that ended in this iteration, pooled over agents and env
   runners (per-iteration sums ``forl/_IF_h_sum`` / ``forl/_IF_h_n`` are added up across runners
-  and divided in ``on_train_result``); IF(1) = 1 always and is not logged (as in the library).
+  and divided in ``on_train_result``); IF(1) = 1 always and is not logged (as in the library);
+* ``forl/episode/<name>``: a traffic env's ``episode_metrics`` (its last info: trips, waiting
+  times, CO2 ...), means over the last 100 episodes.
 """
 
 from __future__ import annotations
@@ -28,19 +30,22 @@ PREFIX = "forl/"
 _WINDOW = 100
 
 
-def episode_summaries(episode: Any) -> list[dict]:
-    """The ``forl_episode`` summaries on the last info of each agent of an RLlib episode
-    (a SingleAgentEpisode or a MultiAgentEpisode)."""
+def last_infos(episode: Any) -> list[Mapping]:
+    """The last info of each agent of an RLlib episode (a SingleAgentEpisode or a MultiAgentEpisode)."""
     agent_episodes = getattr(episode, "agent_episodes", None)
     chunks: Iterable[Any] = agent_episodes.values() if agent_episodes is not None else [episode]
     out = []
     for sa in chunks:
-        if len(sa) == 0:
-            continue
-        info = sa.get_infos(-1)
-        if isinstance(info, Mapping) and SUMMARY_KEY in info:
-            out.append(info[SUMMARY_KEY])
+        info = sa.get_infos(-1) if len(sa.get_infos()) else None
+        if isinstance(info, Mapping):
+            out.append(info)
     return out
+
+
+def episode_summaries(episode: Any) -> list[dict]:
+    """The ``forl_episode`` summaries (:class:`~forl_ma.integrations.rllib.env.EpisodeTally`)
+    on the last info of each agent of an RLlib episode."""
+    return [info[SUMMARY_KEY] for info in last_infos(episode) if SUMMARY_KEY in info]
 
 
 def if_rates(env_runner_results: Mapping[str, Any]) -> dict[str, float]:
@@ -62,7 +67,12 @@ class FoRLMetrics(RLlibCallback):
     def on_episode_end(self, *, episode, metrics_logger=None, **kwargs) -> None:
         if metrics_logger is None:
             return
-        for s in episode_summaries(episode):
+        infos = last_infos(episode)
+        traffic = next((i["episode_metrics"] for i in infos if isinstance(i.get("episode_metrics"), Mapping)), {})
+        for name, value in traffic.items():  # network-wide: once per episode, not per agent
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                metrics_logger.log_value(f"{PREFIX}episode/{name}", float(value), reduce="mean", window=_WINDOW)
+        for s in (info[SUMMARY_KEY] for info in infos if SUMMARY_KEY in info):
             metrics_logger.log_value(PREFIX + "r_env", s["r_env"], reduce="mean", window=_WINDOW)
             metrics_logger.log_value(PREFIX + "r_pred", s["r_pred"], reduce="mean", window=_WINDOW)
             for h, total in s["sums"].items():
