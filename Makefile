@@ -5,6 +5,13 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
+# The Ray tests (Tune sweeps, RLlib) run in a second environment: ray[rllib] pins gymnasium 1.2.2,
+# the main one stays on the newest gymnasium.
+RAY_VENV ?= .venv-ray
+RAY_PY := $(RAY_VENV)/bin/python
+RAY_STAMP := $(RAY_VENV)/.installed
+RAY_TESTS := tests/test_sweep_tune.py tests/test_rllib.py
+
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
@@ -12,7 +19,14 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[test]"
 	touch $(STAMP)
 
-.PHONY: install demo test lint typecheck check
+$(RAY_STAMP): pyproject.toml
+	python3 -m venv $(RAY_VENV)
+	$(RAY_PY) -m pip install -q --upgrade pip
+	$(RAY_PY) -m pip install -q torch==2.13.0
+	$(RAY_PY) -m pip install -q -e ".[rllib,test]"
+	touch $(RAY_STAMP)
+
+.PHONY: install demo test test-ray lint typecheck check
 install: $(STAMP)
 
 # ruff: lint rules and formatting (config in pyproject.toml [tool.ruff]); check only, no fixes
@@ -32,3 +46,8 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2
+
+# the Ray tests in .venv-ray (fails, not skips, when ray.rllib cannot be imported there)
+test-ray: $(RAY_STAMP)
+	$(RAY_PY) -c "import ray.rllib, ray.tune"
+	$(RAY_PY) -m pytest -q $(RAY_TESTS)
