@@ -74,12 +74,13 @@ def speed(spec: EnvSpec, rounds: int, seed: int) -> dict:
     """Alternated steady-state steps/s of RLlib and train() (module docstring)."""
     algo = rllib_config(spec, "rc+lc", 0.5, seed).build_algo()
     algo.train()  # warm-up iteration
-    rllib, library = [], []
+    rllib, library, split = [], [], []
     try:
         for _ in range(rounds):
             t = time.perf_counter()
-            algo.train()
+            timers = algo.train().get("timers", {})
             rllib.append(ROLLOUT / (time.perf_counter() - t))
+            split.append({k: timers.get(k) for k in ("env_runner_sampling_timer", "learner_update_timer")})
             stamps: list[float] = []
             config = RunConfig.for_method(
                 "rc+lc",
@@ -102,6 +103,7 @@ def speed(spec: EnvSpec, rounds: int, seed: int) -> dict:
         "rllib_steps_per_s": rllib,
         "train_steps_per_s": library,
         "ratio_train_over_rllib": [b / a for a, b in zip(rllib, library)],
+        "rllib_timers_s": split,  # RLlib's own split of an iteration: sampling, learner update (EMA)
         "loadavg_after": os.getloadavg(),
     }
 
@@ -151,6 +153,7 @@ def main() -> None:
     p.add_argument("--rounds", type=int, default=3, help="alternated speed rounds")
     p.add_argument("--episodes", type=int, default=10, help="evaluation episodes")
     p.add_argument("--skip-speed", action="store_true")
+    p.add_argument("--speed-only", action="store_true")
     p.add_argument("--out", type=Path, default=Path("results/rllib_forl"))
     args = p.parse_args()
     th.set_num_threads(1)
@@ -169,6 +172,9 @@ def main() -> None:
     if not args.skip_speed:
         summary["speed"] = speed(spec, args.rounds, args.seed)
         print(json.dumps({"speed": summary["speed"]}), flush=True)
+    if args.speed_only:
+        write_json_atomic(args.out / "speed.json", summary)
+        return
     summary["learning"] = learning(spec, args.timesteps, args.lam, args.seed, args.out.absolute(), args.episodes)
     summary["machine"]["loadavg_end"] = os.getloadavg()
     write_json_atomic(args.out / "summary.json", summary)

@@ -176,6 +176,10 @@ def test_probe_loads_an_rllib_checkpoint_and_acts_deterministically(tmp_path):
     assert out.probs.shape == (4, 3, 3) and out.probs[:, 0, 1].max() < 1e-6  # masked A_t never chosen
     assert out.hidden is not None and out.hidden.shape[0] == 4
     target.env.step({"d": out.actions[0]})
+    from forl_ma.runs.evaluation import evaluate_policy
+
+    ev = evaluate_policy(target.policies, spec, episodes=2)  # the library's evaluation of the RLlib policy
+    assert ev["r_env_mean"] == 6.0 and set(ev["IF"]) == {2, 3}
 
 
 def test_rllib_trains_on_a_sumo_env_with_one_runner_and_masks():
