@@ -82,6 +82,17 @@ def test_if_rates_reach_the_training_result():
     assert math.isfinite(learner["forecast_loss"]) and learner["forecast_loss"] > 0
 
 
+def test_lc_and_err_metrics_on_continuous_actions():
+    spec = EnvSpec(ToyEnv, kwargs={"agents": ["c"], "length": 6}, forecast=ForecastSpec(3, 0.1))
+    algo = forl_ppo_config(spec, "rc+lc", seed=0).training(**TINY).build_algo()
+    try:
+        result = algo.train()
+    finally:
+        algo.stop()
+    assert result["env_runners"]["forl/ERR_3"] >= result["env_runners"]["forl/ERR_2"] > 0  # Σ‖Â − A‖₂ grows with h
+    assert math.isfinite(result["learners"]["default_policy"]["forecast_loss"])
+
+
 def test_lc_targets_are_the_executed_actions_of_later_steps_in_the_chunk():
     from forl_ma.integrations.rllib.lc import episode_targets
 

@@ -159,9 +159,10 @@ def forl_ppo_config(
     from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
     from ray.rllib.core.rl_module.rl_module import RLModuleSpec
 
-    probe = make_rllib_env(env_spec)
+    probe = make_rllib_env(env_spec)  # its spaces and masks; a SUMO env starts no simulation before reset
     try:
         cls, masked = type(probe), probe.masked
+        libsumo = getattr(probe.par.unwrapped, "backend", None) == "libsumo"
     finally:
         probe.close()
     model = DefaultModelConfig(fcnet_hiddens=list(hidden), fcnet_activation="tanh", head_fcnet_hiddens=[])
@@ -172,7 +173,7 @@ def forl_ppo_config(
         .env_runners(num_env_runners=num_env_runners, num_envs_per_env_runner=num_envs_per_env_runner)
         .callbacks(FoRLMetrics)
     )
-    config.forl_libsumo = uses_libsumo(env_spec)
+    config.forl_libsumo = libsumo
     config.forl_method = method
     module_class = None
     if masked:
