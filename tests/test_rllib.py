@@ -3,6 +3,7 @@ probing an RLlib checkpoint. Runs where the rllib extra is installed (``make tes
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -191,6 +192,13 @@ def test_probe_loads_an_rllib_checkpoint_and_acts_deterministically(tmp_path):
 
     ev = evaluate_policy(target.policies, spec, episodes=2)  # the library's evaluation of the RLlib policy
     assert ev["r_env_mean"] == 6.0 and set(ev["IF"]) == {2, 3}
+    from forl_ma.cli import main
+
+    out = tmp_path / "probe"
+    args = ["--horizons", "2", "--train", "120", "--val", "60", "--test", "60", "--epochs", "1", "--no-progress"]
+    assert main(["probe", str(path), "--trust-pickle", *args, "--no-wmu", "--no-q", "--out", str(out)]) == 0
+    (row,) = json.loads((out / "probe_report.json").read_text())["rows"]
+    assert row["agent"] == "d" and row["IF"]["2"] is not None and row["SAP"]["2"] is not None
 
 
 def test_rllib_trains_on_a_sumo_env_with_one_runner_and_masks():

@@ -65,7 +65,7 @@ def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
     p.add_argument(
         "--trust-pickle",
         action="store_true",
-        help="also read SB3 .zip models (unpickling runs code: only your own files)",
+        help="also read SB3 .zip models and RLlib checkpoints (unpickling runs code: only your own files)",
     )
     p.add_argument("--forl-horizon", type=int, default=None, help="FoRL L for a continuous model zip")
     p.add_argument(

@@ -18,8 +18,8 @@ __all__ = ["dataset_for", "probe_target", "target_key"]
 
 def target_key(target: ProbeTarget, deterministic: bool = True) -> str:
     """Content hash (sha256, hex) of what a recorded dataset depends on: the target's kind, env
-    and options (``target.info`` minus paths), the action mode and, for a run folder or model
-    zip, the bytes of its config and weight files. Two targets with the same key record the
+    and options (``target.info`` minus paths), the action mode and, for a run folder, model
+    zip or RLlib checkpoint, the bytes of its config and weight files. Two targets with the same key record the
     same data; a renamed or copied run keeps its key, a retrained one with the same folder
     name gets a new one."""
     info = {k: v for k, v in target.info.items() if k not in ("path", "run")}
@@ -29,7 +29,9 @@ def target_key(target: ProbeTarget, deterministic: bool = True) -> str:
     path = target.info.get("path")
     if path is not None:
         path = Path(path)
-        if path.is_dir():
+        if target.info.get("kind") == "rllib":  # an RLlib checkpoint: its modules' files
+            files = sorted(f for f in (path / "learner_group" / "learner" / "rl_module").rglob("*") if f.is_file())
+        elif path.is_dir():
             ckpt = latest_checkpoint(path)
             files = [path / "config.json"] + (sorted(ckpt.iterdir()) if ckpt is not None else [path / "model.zip"])
         else:
