@@ -68,7 +68,9 @@ class FoRLMetrics(RLlibCallback):
         if metrics_logger is None:
             return
         infos = last_infos(episode)
-        traffic = next((i["episode_metrics"] for i in infos if isinstance(i.get("episode_metrics"), Mapping)), {})
+        traffic: Mapping[str, Any] = next(
+            (i["episode_metrics"] for i in infos if isinstance(i.get("episode_metrics"), Mapping)), {}
+        )
         for name, value in traffic.items():  # network-wide: once per episode, not per agent
             if isinstance(value, (int, float)) and not isinstance(value, bool):
                 metrics_logger.log_value(f"{PREFIX}episode/{name}", float(value), reduce="mean", window=_WINDOW)

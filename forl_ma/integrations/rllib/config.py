@@ -154,7 +154,7 @@ def forl_ppo_config(
         else:
             if method == "lc" and forecast.kappa != 0:
                 raise ConfigError(f"method 'lc' trains with κ = 0, got kappa={forecast.kappa}; use 'rc+lc'")
-            lam_value = LossConditioningSpec(**({} if lam is None else {"lam": lam})).lam
+            lam_value = LossConditioningSpec().lam if lam is None else LossConditioningSpec(lam=lam).lam
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
     from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
     from ray.rllib.core.rl_module.rl_module import RLModuleSpec

@@ -225,7 +225,7 @@ def _multi_agent_class():
         def __init__(self, env_config: Mapping[str, Any] | EnvSpec):
             self._setup(env_config)
             self.possible_agents = list(self.par.possible_agents)
-            self.agents = []
+            self.agents: list[str] = []
             self.observation_spaces = dict(self._obs_spaces)
             self.action_spaces = {a: self.par.action_space(a) for a in self.possible_agents}
             super().__init__()

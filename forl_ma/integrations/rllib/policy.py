@@ -156,8 +156,8 @@ def _output(logits: th.Tensor, space: spaces.Space, deterministic: bool, hidden)
     if isinstance(space, spaces.Box):
         d = int(np.prod(space.shape))
         mean, log_std = logits[:, :d], logits[:, d:]
-        acts = mean if deterministic else th.normal(mean, log_std.exp())
-        actions = np.clip(acts.numpy(), space.low.reshape(-1), space.high.reshape(-1)).astype(np.float32)
+        drawn = mean if deterministic else th.normal(mean, log_std.exp())
+        actions = np.clip(drawn.numpy(), space.low.reshape(-1), space.high.reshape(-1)).astype(np.float32)
         return PolicyOutput(actions=actions, mean=mean.numpy().astype(np.float32), hidden=hidden)
     raise TypeError(f"RLModulePolicy cannot act in {space}")
 
