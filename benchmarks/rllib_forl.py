@@ -108,12 +108,14 @@ def speed(spec: EnvSpec, rounds: int, seed: int) -> dict:
     }
 
 
-def learning(spec: EnvSpec, timesteps: int, lam: float, seed: int, out: Path, episodes: int) -> dict:
+def learning(
+    spec: EnvSpec, timesteps: int, lam: float, seed: int, out: Path, episodes: int, checkpoint_every: int = 0
+) -> dict:
     algos = {m: rllib_config(spec, m, lam, seed).build_algo() for m in ("rc", "rc+lc")}
     history: dict[str, list[dict]] = {m: [] for m in algos}
     t0 = time.perf_counter()
     try:
-        for _ in range(-(-timesteps // ROLLOUT)):
+        for i in range(-(-timesteps // ROLLOUT)):
             for m, algo in algos.items():
                 runners = algo.train()["env_runners"]
                 row = {k: float(v) for k, v in runners.items() if k.startswith("forl/") and not k.startswith("forl/_")}
@@ -121,6 +123,10 @@ def learning(spec: EnvSpec, timesteps: int, lam: float, seed: int, out: Path, ep
                 row["episode_return_mean"] = float(runners.get("episode_return_mean", float("nan")))
                 history[m].append(row)
                 print(json.dumps({"method": m, **row}), flush=True)
+            write_json_atomic(out / "progress.json", history)  # a killed run keeps its curves
+            if checkpoint_every and (i + 1) % checkpoint_every == 0:
+                for m, algo in algos.items():
+                    save_checkpoint(algo, out / m)
         paths = {m: save_checkpoint(algo, out / m) for m, algo in algos.items()}
     finally:
         for algo in algos.values():
@@ -154,6 +160,9 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=10, help="evaluation episodes")
     p.add_argument("--skip-speed", action="store_true")
     p.add_argument("--speed-only", action="store_true")
+    p.add_argument(
+        "--checkpoint-every", type=int, default=0, help="save both policies every N iterations (0: at the end)"
+    )
     p.add_argument("--out", type=Path, default=Path("results/rllib_forl"))
     args = p.parse_args()
     th.set_num_threads(1)
@@ -175,7 +184,9 @@ def main() -> None:
     if args.speed_only:
         write_json_atomic(args.out / "speed.json", summary)
         return
-    summary["learning"] = learning(spec, args.timesteps, args.lam, args.seed, args.out.absolute(), args.episodes)
+    summary["learning"] = learning(
+        spec, args.timesteps, args.lam, args.seed, args.out.absolute(), args.episodes, args.checkpoint_every
+    )
     summary["machine"]["loadavg_end"] = os.getloadavg()
     write_json_atomic(args.out / "summary.json", summary)
     brief = {m: {k: v for k, v in r.items() if k != "history"} for m, r in summary["learning"].items() if m != "wall_s"}
