@@ -42,7 +42,8 @@ def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
         "targets",
         nargs="+",
         metavar="RUN_OR_CONTROLLER",
-        help="run folder (config.json + checkpoints/), SB3 model .zip (--trust-pickle), or controller:NAME",
+        help="run folder (config.json + checkpoints/), SB3 model .zip or RLlib checkpoint (both --trust-pickle), "
+        "or controller:NAME",
     )
     p.add_argument("--env", default=None, help="env name or import path (needed for model zips and controllers)")
     p.add_argument("--env-kwargs", type=json_object, default={}, help="JSON object of env options")
@@ -64,7 +65,7 @@ def add_probe_parser(subparsers, parents: list[argparse.ArgumentParser] = ()) ->
     p.add_argument(
         "--trust-pickle",
         action="store_true",
-        help="also read SB3 .zip models (unpickling runs code: only your own files)",
+        help="also read SB3 .zip models and RLlib checkpoints (unpickling runs code: only your own files)",
     )
     p.add_argument("--forl-horizon", type=int, default=None, help="FoRL L for a continuous model zip")
     p.add_argument(
