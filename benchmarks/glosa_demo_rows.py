@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-from forl_ma.experiments.demo import CHECKPOINTS, EPISODE_SECONDS, ROWS
+from forl_ma.experiments.demo import CHECKPOINTS, EPISODE_SECONDS, ROWS, row_settings
 from forl_ma.experiments.glosa_table import GLOSA_DEFAULTS, LABELS, evaluate_row, format_table, summarise
 from forl_ma.runs.training import load_run
 from forl_ma.utils import write_csv_atomic, write_json_atomic
@@ -63,9 +63,7 @@ def main(argv: list[str] | None = None) -> int:
             episodes=a.episodes,
             eval_seed=1000,
             episode_seconds=EPISODE_SECONDS,
-            kappa=config.forecast.kappa if config and config.forl else 0.0,
-            beta=config.forecast.beta if config and config.forl else 1.0,
-            train_seed=config.algo.seed if config else None,
+            **row_settings(config),
         )
         episodes.extend(eps)
         print(f"   {LABELS[row]:<28} {len(eps)} episodes ({time.time() - t0:.0f} s)", flush=True)

@@ -55,6 +55,18 @@ def sumo_rl_nets() -> Path | None:
     return Path(list(spec.submodule_search_locations)[0]) / "nets"
 
 
+def select_networks(parser: argparse.ArgumentParser, subset: str | None) -> dict:
+    """:func:`networks`, or the comma-separated ``subset`` of them (a parser error names an unknown one)."""
+    nets = networks()
+    if subset:
+        wanted = [n.strip() for n in subset.split(",") if n.strip()]
+        bad = [n for n in wanted if n not in nets]
+        if bad:
+            parser.error(f"unknown networks {bad}; found: {', '.join(nets)}")
+        nets = {n: nets[n] for n in wanted}
+    return nets
+
+
 def networks() -> dict[str, dict]:
     """``{name: env kwargs}``; ``"env"`` names the registered env (default ``tsc_v0``)."""
     out: dict[str, dict] = {"intersection_v0": {"env": "intersection_v0"}}
@@ -233,13 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="results/glosa_networks")
     p.add_argument("--from-csv", default=None, help="summarise an episodes.csv of an earlier run instead of running")
     a = p.parse_args(argv)
-    nets = networks()
-    if a.nets:
-        wanted = [n.strip() for n in a.nets.split(",") if n.strip()]
-        bad = [n for n in wanted if n not in nets]
-        if bad:
-            p.error(f"unknown networks {bad}; found: {', '.join(nets)}")
-        nets = {n: nets[n] for n in wanted}
+    nets = select_networks(p, a.nets)
     modes = [m.strip() for m in a.modes.split(",") if m.strip()]
     bad = [m for m in modes if m not in MODES]
     if bad:

@@ -104,13 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seconds", type=int, default=900, help="simulated seconds per episode")
     p.add_argument("--out", default="results/glosa_speed")
     a = p.parse_args(argv)
-    nets = gn.networks()
-    if a.nets:
-        wanted = [n.strip() for n in a.nets.split(",") if n.strip()]
-        bad = [n for n in wanted if n not in nets]
-        if bad:
-            p.error(f"unknown networks {bad}; found: {', '.join(nets)}")
-        nets = {n: nets[n] for n in wanted}
+    nets = gn.select_networks(p, a.nets)
     if a.rounds < 1 or a.seconds < 1:
         p.error("--rounds and --seconds must be >= 1")
     out = Path(a.out)

@@ -318,14 +318,8 @@ def build_jobs(args, table: str, env: str, rows: list[Row]) -> list[dict]:
             run_dir = Path(args.out) / "runs" / env / f"{_slug(row.method)}_s{seed}_{run_id}"
             jobs.append(
                 dict(
-                    row=row,
+                    **job,
                     run_dir=str(run_dir),
-                    env=env,
-                    env_kwargs=env_kwargs,
-                    seed=seed,
-                    n_envs=args.n_envs,
-                    algo_kwargs=args.algo_kwargs,
-                    timesteps=steps,
                     episodes=args.episodes,
                     probe=table != "4a",
                     probe_size=tuple(args.probe_size),

@@ -83,6 +83,17 @@ def train_checkpoints(out: Path, timesteps: int, ft_timesteps: int) -> Path:
     return out
 
 
+def row_settings(config: RunConfig | None) -> dict:
+    """What :func:`evaluate_row` needs of a row's trained run (None: the fixed-time rows):
+    the FoRL reward's κ and β (for IF bookkeeping) and the training seed."""
+    forl = config is not None and config.forl
+    return {
+        "kappa": config.forecast.kappa if forl else 0.0,
+        "beta": config.forecast.beta if forl else 1.0,
+        "train_seed": config.algo.seed if config is not None else None,
+    }
+
+
 def _finished(run_dir: Path) -> bool:
     """A finished run folder (then ``--train`` reuses it; it never deletes anything)."""
     return (run_dir / "run.json").exists() and status(run_dir) == "finished"
@@ -119,10 +130,8 @@ def run_demo(args) -> int:
             episodes=args.episodes,
             eval_seed=1000,
             episode_seconds=EPISODE_SECONDS,
-            kappa=config.forecast.kappa if config and config.forl else 0.0,
-            beta=config.forecast.beta if config and config.forl else 1.0,
-            train_seed=config.algo.seed if config else None,
             record=row.startswith("forl5"),
+            **row_settings(config),
         )
         episodes.extend(eps)
         if rec is not None:
