@@ -31,6 +31,7 @@ from stable_baselines3 import PPO
 from forl_ma.envs.spec import EnvSpec, build_env
 from forl_ma.envs.tsc import controllers as C
 from forl_ma.forl.spec import ForecastSpec
+from forl_ma.integrations.rllib.policy import probe_parts as rllib_probe_parts
 from forl_ma.probes.policies import ControllerPolicy, ProbePolicy, SB3Policy
 from forl_ma.runs.checkpoint import load_sb3_zip
 from forl_ma.runs.teams import Team
@@ -96,9 +97,7 @@ def load_target(
         )
     path = Path(target)
     if _is_rllib_checkpoint(path):
-        from forl_ma.integrations.rllib.policy import probe_parts
-
-        env, policies, info = probe_parts(path, env_name, env_kwargs, deterministic, trust_pickle)
+        env, policies, info = rllib_probe_parts(path, env_name, env_kwargs, deterministic, trust_pickle)
         return ProbeTarget(label or path.name, env, policies, info)
     if path.is_dir():
         config, model = load_run(path, trust_pickle=trust_pickle)

@@ -28,7 +28,7 @@ from ray.rllib.algorithms.ppo import PPOConfig
 from forl_ma.envs.spec import EnvSpec, build_env
 from forl_ma.forl.spec import LossConditioningSpec
 from forl_ma.integrations.rllib.callbacks import FoRLMetrics
-from forl_ma.integrations.rllib.env import FoRLGymEnv, env_spec_of, make_rllib_env
+from forl_ma.integrations.rllib.env import SHARED_POLICY, FoRLGymEnv, env_spec_of, make_rllib_env
 from forl_ma.integrations.rllib.lc import FORL_LC_KEY, ForecastTargets, FoRLPPOTorchLearner
 from forl_ma.runs.config import ConfigError
 
@@ -36,7 +36,6 @@ __all__ = ["METHODS", "SHARED_POLICY", "FoRLPPOConfig", "check_one_simulation_pe
 
 METHODS = ("ppo", "rc", "lc", "rc+lc")
 #: the module id every agent of a multi-agent env maps to (parameter sharing)
-SHARED_POLICY = "shared"
 
 
 def uses_libsumo(spec: EnvSpec) -> bool:

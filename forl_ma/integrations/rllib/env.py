@@ -37,12 +37,14 @@ import numpy as np
 from gymnasium import spaces
 
 from forl_ma.agents.masking import declares_action_masks, flat_mask, mask_size
-from forl_ma.envs.spec import EnvSpec, build_env
+from forl_ma.envs.spec import EnvSpec, SharingSpec, build_env
 from forl_ma.forl.outcomes import ForecastStats
+from forl_ma.forl.spec import ForecastSpec
 
 __all__ = [
     "MASK_KEY",
     "OBS_KEY",
+    "SHARED_POLICY",
     "EpisodeTally",
     "FoRLGymEnv",
     "env_class",
@@ -53,6 +55,8 @@ __all__ = [
 
 #: keys of a masked agent's Dict observation (what RLlib's action-masking module reads)
 MASK_KEY, OBS_KEY = "action_mask", "observations"
+#: the one RLlib module (policy) that every agent of a multi-agent env maps to
+SHARED_POLICY = "shared"
 #: the info key holding an agent's episode totals (on its episode's last info)
 SUMMARY_KEY = "forl_episode"
 
@@ -73,9 +77,6 @@ def env_spec_of(env_config: Mapping[str, Any] | EnvSpec) -> EnvSpec:
 
 
 def _spec_from_dict(d: Mapping[str, Any]) -> EnvSpec:
-    from forl_ma.envs.spec import SharingSpec
-    from forl_ma.forl.spec import ForecastSpec
-
     d = dict(d)
     if d.get("forecast") is not None:
         d["forecast"] = ForecastSpec(**d["forecast"])

@@ -15,6 +15,7 @@ it, act with its RLModule.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,7 @@ from gymnasium import spaces
 
 from forl_ma.agents.masking import info_masks, mask_size
 from forl_ma.envs.spec import EnvSpec, build_env
-from forl_ma.integrations.rllib.env import MASK_KEY, OBS_KEY, env_spec_of
+from forl_ma.integrations.rllib.env import MASK_KEY, OBS_KEY, SHARED_POLICY, env_spec_of
 from forl_ma.probes.policies import PolicyOutput, ProbePolicy
 from forl_ma.runs.checkpoint import UntrustedPickleError
 from forl_ma.utils import write_json_atomic
@@ -44,7 +45,6 @@ def is_rllib_checkpoint(path: str | Path) -> bool:
 
 def save_checkpoint(algo: Any, path: str | Path) -> Path:
     """``algo.save_to_path(path)`` and ``forl_rllib.json`` (env spec, method, module ids)."""
-    import json
 
     path = Path(path).absolute()
     algo.save_to_path(str(path))
@@ -67,7 +67,6 @@ def load_checkpoint(path: str | Path, trust_pickle: bool = False) -> tuple[dict 
         FileNotFoundError: not an RLlib checkpoint folder.
         UntrustedPickleError: without ``trust_pickle`` (reading RLlib's files unpickles them).
     """
-    import json
 
     path = Path(path)
     if not is_rllib_checkpoint(path):
@@ -163,8 +162,6 @@ def _output(logits: th.Tensor, space: spaces.Space, deterministic: bool, hidden)
 
 
 def _policy_for(agent: str, modules: dict[str, RLModulePolicy]) -> RLModulePolicy:
-    from forl_ma.integrations.rllib.config import SHARED_POLICY
-
     for key in (agent, SHARED_POLICY, "default_policy"):
         if key in modules:
             return modules[key]
