@@ -305,7 +305,8 @@ class GlosaFleet:
             lane_id = get_lane(vid)
             nc = next_cache.get(vid)
             v: float | None = None  # speed [m/s], read when needed
-            if nc is None or nc[0] != lane_id or not lane_id:
+            fresh = nc is None or nc[0] != lane_id or not lane_id  # a new lane: read its next light
+            if fresh:
                 nc = self._next_light(vehicle, vid, lane_id)
                 next_cache[vid] = nc
                 dist = nc[4]
@@ -324,6 +325,7 @@ class GlosaFleet:
                 nxt = vehicle.getNextTLS(vid)
                 if not nxt:
                     nc = next_cache[vid] = [lane_id, None, -1, None, 0.0, None, None]
+                    fresh = True
                 else:
                     dist = nxt[0][2]
             tls = nc[1]
@@ -332,7 +334,8 @@ class GlosaFleet:
                     self._release(vehicle, vid)
                 if vid in boosted:
                     self._unboost(vehicle, vid)
-                if lane_id and not self._advised_ahead(vehicle, vid):
+                # the route ahead changes only with the edge (no rerouting): asked once per lane
+                if fresh and lane_id and not self._advised_ahead(vehicle, vid):
                     done.append(vid)  # past the last advised light of its route
                 continue
             if clear_m is not None:
