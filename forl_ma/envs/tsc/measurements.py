@@ -216,19 +216,10 @@ class LaneSampler:
         c.departed = int(get_stat("", "stats.vehicles.inserted"))
         c.arrived = c.departed - int(get_stat("", "stats.vehicles.running"))
         c.teleports = int(get_stat("", "stats.teleports.total"))
-        get_ids, get_pos, get_acc = fast.lane_vehicle_ids, fast.vehicle_lane_position, fast.vehicle_acceleration
         if self.waiting == "meandata":
             self._read_meandata_waiting()
         halt_now, wait, co2 = np.array(self._halt_now, dtype=float), np.array(self._wait), np.array(self._co2)
-        per_lane = list(map(get_ids, self.lanes))
-        counts = list(map(len, per_lane))
-        ids = [v for lane_ids in per_lane for v in lane_ids]
-        if ids:
-            lane_of = np.repeat(self._lane_range, counts)
-            distance = self._lane_len_all[lane_of] - np.array(list(map(get_pos, ids)))
-            accel = np.array(list(map(get_acc, ids)))
-        else:
-            lane_of, distance, accel = _EMPTY_INT, _EMPTY, _EMPTY
+        lane_of, distance, accel, counts = self._read_lanes(self.lanes, self._lane_len_all, self._lane_range)
         vehicles = np.array(counts, dtype=float)
         first = np.zeros(len(counts) + 1, dtype=np.intp)
         np.cumsum(counts, out=first[1:])
@@ -245,8 +236,9 @@ class LaneSampler:
                 else:
                     lane_idx, v_dist, v_acc = _EMPTY_INT, _EMPTY, _EMPTY
                 v_count = vehicles[ix]
-            else:
-                lane_idx, v_dist, v_acc, v_count = self._read_vehicles(s, k)
+            else:  # shares a lane with an earlier signal: read for it alone
+                lane_idx, v_dist, v_acc, own = self._read_lanes(s.incoming_lanes, self._lengths[k], self._lane_no[k])
+                v_count = np.array(own, dtype=float)
             out[s.id] = SignalMeasurement(
                 now=now,
                 vehicle_lane=lane_idx,
@@ -275,17 +267,17 @@ class LaneSampler:
         self.counters.waiting_veh_s += sum(self._wait)
         self._halt_now = list(map(fast.lane_halting, self.lanes))
 
-    def _read_vehicles(self, s, k: int):
-        """(lane index, distance to the stop line [m], acceleration [m/s²], vehicles per lane)
-        of signal ``s``'s incoming lanes, read for it alone."""
+    def _read_lanes(self, lanes: list[str], lengths: np.ndarray, lane_no: np.ndarray):
+        """The vehicles on ``lanes`` now: (lane index of each vehicle, its distance to the stop
+        line [m] from the lanes' ``lengths``, its acceleration [m/s²], vehicles per lane);
+        ``lane_no`` is ``arange(len(lanes))``. One getter call per lane and two per vehicle."""
         fast = self.fast
-        per_lane = list(map(fast.lane_vehicle_ids, s.incoming_lanes))
+        per_lane = list(map(fast.lane_vehicle_ids, lanes))
         counts = list(map(len, per_lane))
         ids = [v for lane_ids in per_lane for v in lane_ids]
-        if ids:
-            lane_idx = np.repeat(self._lane_no[k], counts)
-            distance = self._lengths[k][lane_idx] - np.array(list(map(fast.vehicle_lane_position, ids)))
-            accel = np.array(list(map(fast.vehicle_acceleration, ids)))
-        else:
-            lane_idx, distance, accel = _EMPTY_INT, _EMPTY, _EMPTY
-        return lane_idx, distance, accel, np.array(counts, dtype=float)
+        if not ids:
+            return _EMPTY_INT, _EMPTY, _EMPTY, counts
+        lane_idx = np.repeat(lane_no, counts)
+        distance = lengths[lane_idx] - np.array(list(map(fast.vehicle_lane_position, ids)))
+        accel = np.array(list(map(fast.vehicle_acceleration, ids)))
+        return lane_idx, distance, accel, counts
