@@ -43,10 +43,7 @@ def weighted_reward(
     terms: Mapping[str, float], weights: Mapping[str, float] = DEFAULT_WEIGHTS, scale: float = 1.0
 ) -> float:
     """``scale · Σ_k weights[k] · terms[k]`` (terms missing from ``weights`` count 0)."""
-    total: float = 0  # (summed in the weights' order, as sum() over them would)
-    for k, w in weights.items():
-        total += w * terms.get(k, 0.0)
-    return float(scale * total)
+    return float(scale * sum(w * terms.get(k, 0.0) for k, w in weights.items()))
 
 
 @runtime_checkable
