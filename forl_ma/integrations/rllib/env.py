@@ -37,9 +37,9 @@ import numpy as np
 from gymnasium import spaces
 
 from forl_ma.agents.masking import declares_action_masks, flat_mask, mask_size
-from forl_ma.envs.spec import EnvSpec, SharingSpec, build_env
+from forl_ma.envs.spec import EnvSpec, build_env
 from forl_ma.forl.outcomes import ForecastStats
-from forl_ma.forl.spec import ForecastSpec
+from forl_ma.runs.config import spec_from_dict
 
 __all__ = [
     "MASK_KEY",
@@ -69,22 +69,11 @@ def env_spec_of(env_config: Mapping[str, Any] | EnvSpec) -> EnvSpec:
     if isinstance(spec, EnvSpec):
         return spec
     if isinstance(spec, Mapping):
-        return _spec_from_dict(spec)
+        return spec_from_dict(EnvSpec, dict(spec), "env_config.env_spec")
     raise TypeError(
         "the RLlib env_config needs 'env_spec': an EnvSpec (forl_ma.envs.spec) or its to_dict(); "
         f"got {dict(env_config) if isinstance(env_config, Mapping) else env_config!r}"
     )
-
-
-def _spec_from_dict(d: Mapping[str, Any]) -> EnvSpec:
-    d = dict(d)
-    if d.get("forecast") is not None:
-        d["forecast"] = ForecastSpec(**d["forecast"])
-    if d.get("sharing") is not None:
-        d["sharing"] = SharingSpec(**d["sharing"])
-    if d.get("agents") is not None:
-        d["agents"] = tuple(d["agents"])
-    return EnvSpec(**d)
 
 
 class EpisodeTally:
